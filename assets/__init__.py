@@ -1,0 +1,1 @@
+"""Model files of reflex-envs, installed as the package ``reflex_envs.assets``."""

@@ -1,0 +1,9 @@
+"""Policies for reflex-envs: the paper's reflex controller and learned baselines.
+
+Every policy has Stable-Baselines3's ``predict`` interface (:class:`Policy`).
+"""
+
+from policies.reflex import AntipodalPolicy
+from reflex_envs.evaluation import Policy
+
+__all__ = ["AntipodalPolicy", "Policy"]

@@ -1,0 +1,56 @@
+"""PGD and CFGD as a policy for ReflexEnvs/Antipodal-v0, acting on the observation alone."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from policies.reflex.fields import cfgd_velocity, pgd_velocity
+
+_FIELDS = {"pgd": pgd_velocity, "cfgd": cfgd_velocity}
+
+
+class AntipodalPolicy:
+    """Moves both contact points along eq. (4) (``"pgd"``) or eq. (8) (``"cfgd"``).
+
+    The action of Antipodal-v0 is a velocity in units of the env's step length per step, so the
+    field speed V_a is given here in those units times metres: before clipping, a contact's action
+    has norm ``speed`` / |c_2 - c_1| times the projected gradient's sine factor. An action whose
+    largest entry exceeds 1 is scaled down as a whole, keeping its direction.
+
+    Args:
+        method: ``"pgd"`` or ``"cfgd"``.
+        speed: V_a [m x action units]; the default moves contacts 5 cm apart at full speed.
+    """
+
+    def __init__(self, method: str = "cfgd", speed: float = 0.05) -> None:
+        if method not in _FIELDS:
+            raise ValueError(f"unknown method {method!r}; valid: {', '.join(_FIELDS)}")
+        if not (np.isfinite(speed) and speed > 0):
+            raise ValueError(f"speed must be positive, got {speed!r}")
+        self.method = method
+        self.speed = float(speed)
+        self._field = _FIELDS[method]
+
+    def reset(self) -> None:
+        """No internal state between steps; present for the policy interface."""
+
+    def _act(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        v = self._field(points.astype(float), normals.astype(float), self.speed)
+        peak = np.abs(v).max()
+        return (v / peak if peak > 1.0 else v).astype(np.float32)
+
+    def predict(
+        self,
+        observation: dict[str, np.ndarray],
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Action for one observation, or a batch (leading axis) as from a VecEnv."""
+        points = np.asarray(observation["contact_point"])
+        normals = np.asarray(observation["contact_normal"])
+        if points.ndim == 3:
+            return np.stack([self._act(p, n) for p, n in zip(points, normals, strict=True)]), state
+        return self._act(points, normals), state

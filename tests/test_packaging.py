@@ -1,0 +1,77 @@
+"""The package installs as a wheel with its assets, and registers its envs on import."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import reflex_envs
+from reflex_envs.registration import ENV_SPECS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_registered_id_makes_an_env() -> None:
+    for env_id in ENV_SPECS:
+        env = gym.make(env_id)
+        env.reset(seed=0)
+        env.close()
+
+
+def test_make_from_a_bare_interpreter_elsewhere(tmp_path: Path) -> None:
+    code = (
+        "import gymnasium as gym; "
+        "env = gym.make('reflex_envs:ReflexEnvs/Antipodal-v0'); "
+        "obs, info = env.reset(seed=0); print(sorted(obs))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    assert "contact_point" in done.stdout
+
+
+def test_assets_are_found_through_the_package() -> None:
+    from importlib.resources import files
+
+    assert files("reflex_envs.assets").joinpath("README.md").is_file()
+    assert reflex_envs.__version__
+
+
+@pytest.mark.slow
+def test_wheel_ships_packages_and_assets(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-w",
+            str(tmp_path),
+            str(ROOT),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    (wheel,) = tmp_path.glob("reflex_envs-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for required in (
+        "reflex_envs/__init__.py",
+        "reflex_envs/py.typed",
+        "reflex_envs/assets/README.md",
+        "reflex_envs/envs/antipodal.py",
+        "reflex_envs/geometry/superquadric.py",
+        "policies/__init__.py",
+        "policies/reflex/fields.py",
+    ):
+        assert required in names, f"{required} missing from {wheel.name}"
+    assert not any(n.startswith(("tests/", "scripts/")) for n in names)
