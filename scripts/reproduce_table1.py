@@ -38,6 +38,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--trials", type=int, default=100, help="random initialisations per shape")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first trial")
     parser.add_argument("--shapes", default=",".join(SHAPES), help="comma-separated families")
+    parser.add_argument("--methods", default=",".join(METHODS), help="comma-separated: pgd,cfgd")
     parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
     parser.add_argument("--json", type=Path, help="write {shape: {method: rate}} here")
     parser.add_argument("--plots", type=Path, help="write Fig. 6 / Fig. 7-like figures here")
@@ -46,6 +47,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     unknown = set(args.shapes) - set(SHAPES)
     if unknown:
         parser.error(f"unknown shapes {sorted(unknown)}; valid: {', '.join(SHAPES)}")
+    args.methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    if not args.methods or set(args.methods) - set(METHODS):
+        parser.error(f"--methods takes a subset of {', '.join(METHODS)}, got {args.methods}")
     if args.trials < 1:
         parser.error("--trials must be at least 1")
     return args
@@ -69,18 +73,18 @@ def _run_chunk(shape: str, method: str, seeds: list[int]) -> list[bool]:
 
 
 def convergence(
-    shapes: tuple[str, ...], seeds: list[int], workers: int
+    shapes: tuple[str, ...], methods: tuple[str, ...], seeds: list[int], workers: int
 ) -> dict[str, dict[str, list[bool]]]:
     """Success of every (shape, method, seed); chunked so that progress shows as it goes."""
     chunk = 10
     jobs = [
         (shape, method, seeds[i : i + chunk])
         for shape in shapes
-        for method in METHODS
+        for method in methods
         for i in range(0, len(seeds), chunk)
     ]
-    results: dict[str, dict[str, list[bool]]] = {s: {m: [] for m in METHODS} for s in shapes}
-    with tqdm(total=len(jobs) * 1, unit="chunk", desc="Table I") as bar:
+    results: dict[str, dict[str, list[bool]]] = {s: {m: [] for m in methods} for s in shapes}
+    with tqdm(total=len(jobs), unit="chunk", desc="Table I") as bar:
         if workers > 1:
             with ProcessPoolExecutor(workers) as pool:
                 futures = [pool.submit(_run_chunk, *job) for job in jobs]
@@ -99,21 +103,20 @@ def convergence(
 
 
 def print_table(rates: dict[str, dict[str, float]], trials: int) -> None:
+    """The Table I grid, measured rows first, then the paper's."""
     shapes = list(rates)
-    width = max(14, *(len(s) + 2 for s in shapes))
+    column = {s: i for i, s in enumerate(SHAPES)}
+    rows = [(m.upper(), [100 * rates[s][m] for s in shapes]) for m in rates[shapes[0]]]
+    rows += [(f"{m.upper()} (paper)", [PAPER[m][column[s]] for s in shapes]) for m in METHODS]
     print(f"\nConvergence rates (%) of PGD and CFGD over {trials} random initialisations")
-    print("".ljust(8) + "".join(s.capitalize().rjust(width) for s in shapes))
-    for method in METHODS:
-        row = "".join(f"{100 * rates[s][method]:.0f} %".rjust(width) for s in shapes)
-        print(method.upper().ljust(8) + row)
-    paper = {s: i for i, s in enumerate(SHAPES)}
-    print(
-        "paper:  "
-        + "".join(
-            f"{PAPER['pgd'][paper[s]]} / {PAPER['cfgd'][paper[s]]} %".rjust(width) for s in shapes
-        )
-        + "   (PGD / CFGD)"
-    )
+    print(" " * 14 + "".join(s.capitalize().rjust(14) for s in shapes))
+    for name, values in rows:
+        print(name.ljust(14) + "".join(f"{_percent(v)} %".rjust(14) for v in values))
+
+
+def _percent(value: float) -> str:
+    """Whole percentages as integers (like the paper), others to two decimals (99.95, not 100)."""
+    return f"{value:.0f}" if value == round(value) else f"{value:.2f}".rstrip("0")
 
 
 def plot_figures(outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], out: Path) -> None:
@@ -125,6 +128,16 @@ def plot_figures(outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], o
 
     out.mkdir(parents=True, exist_ok=True)
     shapes = list(outcomes)
+    if set(METHODS) <= set(outcomes[shapes[0]]):
+        _plot_fig6(plt, outcomes, seeds, out)
+    if "cfgd" in outcomes[shapes[0]]:
+        _plot_fig7(plt, outcomes, seeds, out)
+
+
+def _plot_fig6(
+    plt, outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], out: Path
+) -> None:
+    shapes = list(outcomes)
     fig = plt.figure(figsize=(4.2 * len(shapes), 8.4))
     for col, shape in enumerate(shapes):
         pgd, cfgd = outcomes[shape]["pgd"], outcomes[shape]["cfgd"]
@@ -134,7 +147,7 @@ def plot_figures(outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], o
             result = run_trial(shape, method, seeds[pick], record=True)
             _draw_episode(ax, shape, seeds[pick], result)
             ax.set_title(
-                f"{method.upper()} on a {shape} (seed {seeds[pick]})\n"
+                f"{method.upper()} on the {shape} (seed {seeds[pick]})\n"
                 f"f: {_f_deg(result, 0):.0f}° → {_f_deg(result, -1):.1f}° in {result.steps} steps",
                 fontsize=9,
             )
@@ -142,22 +155,35 @@ def plot_figures(outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], o
     fig.tight_layout()
     fig.savefig(out / "fig6_pgd_vs_cfgd.png", dpi=110)
     plt.close(fig)
+    print(f"wrote {out / 'fig6_pgd_vs_cfgd.png'}")
 
-    failures = [(s, seeds[k]) for s in shapes for k, ok in enumerate(outcomes[s]["cfgd"]) if not ok]
-    if failures:
-        shape, seed = failures[0]
-        fig = plt.figure(figsize=(5, 5))
-        ax = fig.add_subplot(projection="3d")
-        result = run_trial(shape, "cfgd", seed, record=True)
-        _draw_episode(ax, shape, seed, result)
-        phi = result.final_info["grasp_angle_deg"]
-        ax.set_title(
-            f"CFGD failure on a {shape} (seed {seed})\nfinal phi = {phi[0]:.0f}°, {phi[1]:.0f}°",
-            fontsize=9,
-        )
-        fig.savefig(out / "fig7_cfgd_failure.png", dpi=110)
-        plt.close(fig)
-    print(f"figures written to {out}/ ({len(failures)} CFGD failures among the trials)")
+
+def _plot_fig7(
+    plt, outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], out: Path
+) -> None:
+    """The CFGD run that ended farthest from antipodal, if any run failed."""
+    failures = [
+        (s, seeds[k]) for s in outcomes for k, ok in enumerate(outcomes[s]["cfgd"]) if not ok
+    ]
+    print(f"{len(failures)} CFGD runs did not converge: {failures[:10]}")
+    if not failures:
+        return
+    runs = [
+        (shape, seed, run_trial(shape, "cfgd", seed, record=True)) for shape, seed in failures[:10]
+    ]
+    shape, seed, result = max(runs, key=lambda run: run[2].final_info["f"])
+    fig = plt.figure(figsize=(5, 5))
+    ax = fig.add_subplot(projection="3d")
+    _draw_episode(ax, shape, seed, result)
+    phi = result.final_info["grasp_angle_deg"]
+    ax.set_title(
+        f"CFGD non-convergence on the {shape} (seed {seed})\n"
+        f"after {result.steps} steps: phi = {phi[0]:.1f}°, {phi[1]:.1f}°",
+        fontsize=9,
+    )
+    fig.savefig(out / "fig7_cfgd_failure.png", dpi=110)
+    plt.close(fig)
+    print(f"wrote {out / 'fig7_cfgd_failure.png'}")
 
 
 def _f_deg(result: EpisodeResult, index: int) -> float:
@@ -177,9 +203,9 @@ def _draw_episode(ax, shape: str, seed: int, result: EpisodeResult) -> None:
     c, n = last["contact_point"], last["contact_normal"]
     ok = result.is_success
     ax.plot(*c.T, ls="--", color="k", lw=1.0)
-    scale = 0.4 * env.surface.bounding_radius
+    scale = 0.35 * env.surface.bounding_radius
     ax.quiver(*c.T, *(scale * n).T, color="tab:green" if ok else "tab:red", lw=1.5)
-    r = env.surface.bounding_radius
+    r = max(np.abs(x).max(), np.abs(y).max(), np.abs(z).max())
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
     ax.set_zlim(-r, r)
@@ -191,8 +217,8 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     args = parse_args(argv)
     seeds = [args.seed + k for k in range(args.trials)]
     start = time.perf_counter()
-    outcomes = convergence(args.shapes, seeds, args.workers)
-    rates = {s: {m: float(np.mean(outcomes[s][m])) for m in METHODS} for s in args.shapes}
+    outcomes = convergence(args.shapes, args.methods, seeds, args.workers)
+    rates = {s: {m: float(np.mean(outcomes[s][m])) for m in args.methods} for s in args.shapes}
     print_table(rates, args.trials)
     print(f"({time.perf_counter() - start:.1f} s)")
     if args.json:

@@ -84,6 +84,16 @@ def test_gradient_of_f_cancels_where_pgd_stalls() -> None:
     assert np.linalg.norm(cross_finger_gradient(c, n)) > 10.0
 
 
+def test_cfgd_stalls_where_both_angles_are_right_angles() -> None:
+    """The paper's Fig. 7: n_1 = n_2, both perpendicular to c_2 - c_1 (one flat face)."""
+    from policies.reflex.fields import cfgd_velocity
+
+    c = np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0]])
+    n = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, -1.0]])
+    np.testing.assert_allclose(grasp_angles(c, n), [np.pi / 2, np.pi / 2])
+    np.testing.assert_allclose(cfgd_velocity(c, n, 1.0), 0.0, atol=1e-15)
+
+
 def test_bad_shapes_raise() -> None:
     with pytest.raises(ValueError, match=r"shape \(m, 3\)"):
         grasp_angles(np.zeros((1, 3)), np.zeros((1, 3)))
