@@ -1,0 +1,166 @@
+"""Detection stages: what the sensor reports as a contact, and with which probability."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from reflex_envs.sensors._checks import check_non_negative, check_positive, check_probability
+from reflex_envs.sensors.reading import N_FINGERTIPS, TactileReading
+from reflex_envs.sensors.sensing_area import PHI_RANGE_RAD, THETA_RANGE_RAD, point_from_angles
+from reflex_envs.sensors.stage import Stage
+
+
+def _without_rows(reading: TactileReading, lost: np.ndarray) -> TactileReading:
+    """A new reading with the rows where ``lost`` (bool (2,)) set to no contact (all zeros)."""
+    if not lost.any():
+        return reading
+    keep = ~lost
+    return TactileReading(
+        prob=reading.prob * keep,
+        point=reading.point * keep[:, None],
+        force=reading.force * keep[:, None],
+    )
+
+
+@dataclass(frozen=True)
+class MinForce:
+    """Below ``newtons`` [N] of normal force the sensor cannot tell a contact from its noise.
+
+    Such a fingertip reports no contact at all: prob 0, point 0 and force 0 (a dead band; the
+    paper names this minimum force as its sensor's main limitation). Compare with the true
+    normal force, so put it before the noise stages.
+    """
+
+    newtons: float
+
+    def __post_init__(self) -> None:
+        check_non_negative("MinForce.newtons", self.newtons)
+
+    def build(self, radius: float) -> Stage:
+        return _MinForceStage(self.newtons)
+
+
+class _MinForceStage:
+    def __init__(self, newtons: float) -> None:
+        self._newtons = newtons
+
+    def reset(self, rng: np.random.Generator) -> None:
+        pass
+
+    def __call__(self, reading: TactileReading, t: float) -> TactileReading:
+        return _without_rows(reading, reading.normal_force < self._newtons)
+
+
+@dataclass(frozen=True)
+class ContactProbability:
+    """A classifier-like contact probability from the measured normal force F [N].
+
+    Where a contact point is reported, prob = 1 / (1 + exp(-(F - force_50_newton) /
+    width_newton + e)) with e ~ N(0, logit_std^2): 50 % at ``force_50_newton``, 27 % and 73 %
+    one ``width_newton`` below and above it. Elsewhere prob stays 0. Put it after the force
+    noise: the classifier sees what the sensor measures.
+    """
+
+    force_50_newton: float
+    width_newton: float
+    logit_std: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_non_negative("ContactProbability.force_50_newton", self.force_50_newton)
+        check_positive("ContactProbability.width_newton", self.width_newton)
+        check_non_negative("ContactProbability.logit_std", self.logit_std)
+
+    def build(self, radius: float) -> Stage:
+        return _ContactProbabilityStage(self)
+
+
+class _ContactProbabilityStage:
+    def __init__(self, spec: ContactProbability) -> None:
+        self._spec = spec
+        self._rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+
+    def __call__(self, reading: TactileReading, t: float) -> TactileReading:
+        spec = self._spec
+        logit = (reading.normal_force - spec.force_50_newton) / spec.width_newton
+        if spec.logit_std > 0.0:
+            logit = logit + self._rng.normal(0.0, spec.logit_std, N_FINGERTIPS)
+        prob = 0.5 * (1.0 + np.tanh(0.5 * logit))  # the logistic function, overflow-free
+        return TactileReading(prob * reading.has_contact, reading.point, reading.force)
+
+
+@dataclass(frozen=True)
+class FalsePositive:
+    """Spurious contacts: a fingertip without contact reports one with probability ``rate``.
+
+    ``rate`` is per fingertip and per sample. The ghost contact sits at a random point of the
+    sensing area (theta and phi uniform over their valid ranges, see
+    :mod:`~reflex_envs.sensors.sensing_area`), pressed with ``force_newton`` [N] along the
+    inward normal, prob 1. Put it before the noise stages and the probability model: the ghost
+    then gets noise and a probability like a real contact.
+    """
+
+    rate: float
+    force_newton: float = 1.0
+
+    def __post_init__(self) -> None:
+        check_probability("FalsePositive.rate", self.rate)
+        check_non_negative("FalsePositive.force_newton", self.force_newton)
+
+    def build(self, radius: float) -> Stage:
+        return _FalsePositiveStage(self, radius)
+
+
+class _FalsePositiveStage:
+    def __init__(self, spec: FalsePositive, radius: float) -> None:
+        self._spec = spec
+        self._radius = radius
+        self._rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+
+    def __call__(self, reading: TactileReading, t: float) -> TactileReading:
+        rng = self._rng
+        # Draw the same numbers every call: the stream does not depend on the contact state.
+        ghost = (rng.random(N_FINGERTIPS) < self._spec.rate) & ~reading.has_contact
+        theta = rng.uniform(*THETA_RANGE_RAD, N_FINGERTIPS)
+        phi = rng.uniform(*PHI_RANGE_RAD, N_FINGERTIPS)
+        if not ghost.any():
+            return reading
+        point = point_from_angles(theta, phi, self._radius)
+        force = -self._spec.force_newton / self._radius * point
+        return TactileReading(
+            prob=np.where(ghost, 1.0, reading.prob),
+            point=np.where(ghost[:, None], point, reading.point),
+            force=np.where(ghost[:, None], force, reading.force),
+        )
+
+
+@dataclass(frozen=True)
+class Dropout:
+    """A sample is lost with probability ``p`` (per fingertip) and reported as no contact."""
+
+    p: float
+
+    def __post_init__(self) -> None:
+        check_probability("Dropout.p", self.p)
+
+    def build(self, radius: float) -> Stage:
+        return _DropoutStage(self.p)
+
+
+class _DropoutStage:
+    def __init__(self, p: float) -> None:
+        self._p = p
+        self._rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+
+    def __call__(self, reading: TactileReading, t: float) -> TactileReading:
+        return _without_rows(reading, self._rng.random(N_FINGERTIPS) < self._p)

@@ -1,0 +1,84 @@
+"""Measurement-noise stages: Gaussian errors of the contact location and of the force."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from reflex_envs.sensors._checks import check_non_negative
+from reflex_envs.sensors.reading import N_FINGERTIPS, TactileReading
+from reflex_envs.sensors.stage import Stage
+
+
+@dataclass(frozen=True)
+class LocationNoise:
+    """Angular error of the contact location on the sphere, std ``std_rad`` [rad].
+
+    The point is rotated about the sphere centre by an angle a ~ N(0, std_rad^2) toward a
+    uniformly random tangent direction (a rotation about a random axis perpendicular to it), so
+    it stays on the sphere and the angle between the true and the reported point is |a|. The
+    force is measured separately and is left as it is.
+    """
+
+    std_rad: float
+
+    def __post_init__(self) -> None:
+        check_non_negative("LocationNoise.std_rad", self.std_rad)
+
+    def build(self, radius: float) -> Stage:
+        return _LocationNoiseStage(self.std_rad)
+
+
+class _LocationNoiseStage:
+    def __init__(self, std_rad: float) -> None:
+        self._std_rad = std_rad
+        self._rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+
+    def __call__(self, reading: TactileReading, t: float) -> TactileReading:
+        gauss = self._rng.standard_normal((N_FINGERTIPS, 3))
+        angle = self._rng.normal(0.0, self._std_rad, N_FINGERTIPS)
+        if not reading.has_contact.any():
+            return reading
+        point = reading.point
+        radius = np.sqrt(np.einsum("ij,ij->i", point, point))
+        u = point / np.where(radius > 0.0, radius, 1.0)[:, None]  # zero rows stay zero
+        # An isotropic vector projected on the tangent plane gives a uniform tangent direction.
+        tangent = gauss - np.einsum("ij,ij->i", gauss, u)[:, None] * u
+        tangent_norm = np.sqrt(np.einsum("ij,ij->i", tangent, tangent))
+        rotated = (radius * np.cos(angle))[:, None] * u + (radius * np.sin(angle) / tangent_norm)[
+            :, None
+        ] * tangent
+        return TactileReading(reading.prob, rotated, reading.force)
+
+
+@dataclass(frozen=True)
+class ForceNoise:
+    """Gaussian noise, std ``std_newton`` [N], on each force component (fingertip frame).
+
+    It is the force channel's noise floor, so it also shows on a fingertip without contact.
+    """
+
+    std_newton: float
+
+    def __post_init__(self) -> None:
+        check_non_negative("ForceNoise.std_newton", self.std_newton)
+
+    def build(self, radius: float) -> Stage:
+        return _ForceNoiseStage(self.std_newton)
+
+
+class _ForceNoiseStage:
+    def __init__(self, std_newton: float) -> None:
+        self._std_newton = std_newton
+        self._rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+
+    def __call__(self, reading: TactileReading, t: float) -> TactileReading:
+        noise = self._rng.normal(0.0, self._std_newton, (N_FINGERTIPS, 3))
+        return TactileReading(reading.prob, reading.point, reading.force + noise)

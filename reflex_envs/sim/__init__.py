@@ -1,0 +1,1 @@
+"""MuJoCo side of the arm-hand: robot description, scene composition, objects, physics."""

@@ -1,0 +1,48 @@
+"""Stepping the arm-hand scene: joint-velocity tracking at 1 kHz and blow-up detection."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from reflex_envs.sim.robot import RobotInfo
+
+_MAX_SPEED = 100.0
+"""[rad/s or m/s] any generalised velocity above this is treated as a blow-up."""
+
+
+class PhysicsDiverged(RuntimeError):
+    """The simulation produced non-finite or absurd state; the episode cannot go on."""
+
+
+def hold_configuration(model: mujoco.MjModel, data: mujoco.MjData, robot: RobotInfo) -> None:
+    """Zero the joint velocities and set each actuator's integrated target to the current q."""
+    data.qvel[robot.dof_adr] = 0.0
+    data.act[robot.actuator_ids] = data.qpos[robot.qpos_adr]
+    data.ctrl[robot.actuator_ids] = 0.0
+    mujoco.mj_forward(model, data)
+
+
+def step_joint_velocity(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    robot: RobotInfo,
+    qdot: np.ndarray,
+    substeps: int,
+) -> None:
+    """Track ``qdot`` [rad/s] for ``substeps`` physics steps, then recompute the final state.
+
+    Each joint's intvelocity actuator integrates the command into a position target (clamped to
+    the joint range) and tracks it with PD gains and effort limits from the MJCF; gravity is
+    compensated. Raises :class:`PhysicsDiverged` instead of returning NaN state.
+    """
+    data.ctrl[robot.actuator_ids] = qdot
+    for _ in range(substeps):
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)  # positions, contacts and forces of the final state
+    if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+        raise PhysicsDiverged(f"non-finite state at t = {data.time:.3f} s")
+    if np.abs(data.qvel).max() > _MAX_SPEED:
+        raise PhysicsDiverged(
+            f"velocity {np.abs(data.qvel).max():.3g} above {_MAX_SPEED} at t = {data.time:.3f} s"
+        )
