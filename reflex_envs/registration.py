@@ -9,12 +9,29 @@ import gymnasium as gym
 ANTIPODAL_MAX_STEPS = 1000
 """Antipodal-v0 truncates after this many steps (Gymnasium's TimeLimit)."""
 
+_GRASP = "reflex_envs.envs.grasp:GraspEnv"
+
 ENV_SPECS: dict[str, dict[str, Any]] = {
     "ReflexEnvs/Antipodal-v0": {
         "entry_point": "reflex_envs.envs.antipodal:AntipodalEnv",
         "max_episode_steps": ANTIPODAL_MAX_STEPS,
         "kwargs": {},
     },
+    # The paper's simulation set (box, cylinder, ellipsoid, five sizes each), then one family
+    # each, then the procedural families beyond the paper. Grasp envs keep time themselves
+    # (max_episode_seconds), so no TimeLimit wrapper.
+    "ReflexEnvs/Grasp-v0": {"entry_point": _GRASP, "kwargs": {}},
+    "ReflexEnvs/GraspBox-v0": {"entry_point": _GRASP, "kwargs": {"objects": ("box",)}},
+    "ReflexEnvs/GraspCylinder-v0": {"entry_point": _GRASP, "kwargs": {"objects": ("cylinder",)}},
+    "ReflexEnvs/GraspEllipsoid-v0": {
+        "entry_point": _GRASP,
+        "kwargs": {"objects": ("ellipsoid",)},
+    },
+    "ReflexEnvs/GraspSuperquadric-v0": {
+        "entry_point": _GRASP,
+        "kwargs": {"objects": ("superquadric",)},
+    },
+    "ReflexEnvs/GraspTorus-v0": {"entry_point": _GRASP, "kwargs": {"objects": ("torus",)}},
 }
 """Every registered id with its entry point, time limit and default kwargs."""
 

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede importing mujoco
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 from reflex_envs.geometry import Ellipsoid, Superquadric, Surface, Torus
 

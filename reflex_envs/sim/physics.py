@@ -37,9 +37,12 @@ def step_joint_velocity(
     compensated. Raises :class:`PhysicsDiverged` instead of returning NaN state.
     """
     data.ctrl[robot.actuator_ids] = qdot
+    bad_before = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
     for _ in range(substeps):
         mujoco.mj_step(model, data)
     mujoco.mj_forward(model, data)  # positions, contacts and forces of the final state
+    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number != bad_before:
+        raise PhysicsDiverged(f"unstable simulation (bad acceleration) at t = {data.time:.3f} s")
     if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
         raise PhysicsDiverged(f"non-finite state at t = {data.time:.3f} s")
     if np.abs(data.qvel).max() > _MAX_SPEED:

@@ -13,9 +13,7 @@ ROBOT_XML = "arm_hand.xml"
 """The robot's MJCF inside the package ``reflex_envs.assets``."""
 
 ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
-FINGER_JOINTS = tuple(
-    f"finger{f}_{j}" for f in (1, 2) for j in ("splay", "mcp", "pip", "dip")
-)
+FINGER_JOINTS = tuple(f"finger{f}_{j}" for f in (1, 2) for j in ("splay", "mcp", "pip", "dip"))
 JOINTS = ARM_JOINTS + FINGER_JOINTS
 """Joint order of qpos, qvel and actions: arm joints 1-7, then (splay, MCP, PIP, DIP) x 2."""
 

@@ -36,6 +36,9 @@ def _apply_physics(spec: mujoco.MjSpec, physics: PhysicsConfig) -> None:
     opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
     opt.noslip_iterations = physics.noslip_iterations
     opt.gravity = np.array(physics.gravity)
+    # A blow-up must surface as non-finite state (reported by the env), not as MuJoCo's silent
+    # reset of the simulation to its initial state.
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
 
 
 def _limit_integrated_targets(spec: mujoco.MjSpec) -> None:

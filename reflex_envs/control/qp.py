@@ -1,0 +1,303 @@
+"""The joint-space QP of eq. (6) in velocity units: assembled once, solved every control step.
+
+The decision variable is the joint velocity qdot [rad/s] itself, not a displacement
+``qdot * dt`` (tiny numbers against a solver's absolute tolerances lose accuracy). Soft rows
+(the collision rows by default) share one slack ``s >= 0`` (same unit as the rows, m/s for
+collisions): ``G_soft qdot + s >= lower``, penalised by ``slack_weight * (s + s^2 / 2)``. The
+linear part is an exact penalty: while the hard problem is feasible (and ``slack_weight``
+exceeds the rows' multipliers, i.e. the task weights times the speeds asked for) the solution
+is the hard one with ``s = 0``; otherwise every soft row is relaxed by the smallest common
+amount. Boxes (joint position and velocity limits) are always hard and are intersected in the
+order the limits are given, each clipped into the ones before it, so lower <= upper always
+holds: put the velocity limit first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import piqp
+
+from reflex_envs.control.kinematics import Kinematics
+from reflex_envs.control.limit import Constraint, Limit
+from reflex_envs.control.task import Task
+
+if TYPE_CHECKING:
+    import qpsolvers
+
+PIQP = "piqp"
+"""The default solver: a persistent ``piqp.DenseSolver``, updated in place every step."""
+
+SOLVED = "solved"
+"""QPResult.status of a successful solve; any other status means the QP holds (qdot = 0)."""
+
+_PIQP_DEFAULTS: Mapping[str, Any] = {"preconditioner_iter": 0, "eps_abs": 1e-10, "eps_rel": 1e-11}
+
+
+@dataclass(frozen=True)
+class QPProblem:
+    """``min 0.5 x^T P x + c^T x`` s.t. ``row_lower <= G x <= row_upper``,
+    ``x_lower <= x <= x_upper``, with ``x = [qdot (nv, rad/s), slack (n_slack)]``.
+
+    Infinite bounds are absent sides. ``G`` has shape (0, n) when there are no rows.
+    """
+
+    P: np.ndarray
+    c: np.ndarray
+    G: np.ndarray
+    row_lower: np.ndarray
+    row_upper: np.ndarray
+    x_lower: np.ndarray
+    x_upper: np.ndarray
+    nv: int
+
+    @property
+    def n_slack(self) -> int:
+        """Number of slack variables after qdot (0 or 1)."""
+        return self.c.size - self.nv
+
+    def to_qpsolvers(self) -> qpsolvers.Problem:
+        """The same problem in qpsolvers' one-sided form ``G x <= h``, ``lb <= x <= ub``."""
+        import qpsolvers  # imported on use: it pulls in scipy (~0.2 s)
+
+        has_upper = np.isfinite(self.row_upper)
+        has_lower = np.isfinite(self.row_lower)
+        G = np.vstack((self.G[has_upper], -self.G[has_lower]))
+        h = np.concatenate((self.row_upper[has_upper], -self.row_lower[has_lower]))
+        return qpsolvers.Problem(
+            self.P,
+            self.c,
+            G if h.size else None,
+            h if h.size else None,
+            lb=self.x_lower,
+            ub=self.x_upper,
+        )
+
+
+@dataclass(frozen=True)
+class QPResult:
+    """One step's joint velocity, and how the solve went."""
+
+    qdot: np.ndarray
+    """Joint velocity [rad/s], shape (nv,); zeros (hold) unless ``status == "solved"``."""
+    status: str
+    """``"solved"``, else why the QP holds: a solver status (e.g. ``"max_iter_reached"``,
+    ``"primal_infeasible"``), ``"non_finite_input"`` (q), ``"non_finite_problem"``,
+    ``"non_finite_solution"`` or ``"solver_error: ..."``."""
+    slack: float
+    """Relaxation of the soft rows (row units, m/s for collisions); 0 when they hold."""
+    iterations: int | None
+    """Solver iterations, where the solver reports them."""
+
+    @property
+    def success(self) -> bool:
+        return self.status == SOLVED
+
+
+class _Buffers:
+    """Preallocated problem arrays for one row layout ((size, soft) per row constraint).
+
+    P, c and G are views of one array and the four bounds of another, so that one check
+    covers each; P and G are in Fortran order, as piqp takes them.
+    """
+
+    def __init__(self, nv: int, n_slack: int, layout: tuple[tuple[int, bool], ...]):
+        n, m = nv + n_slack, sum(size for size, _ in layout)
+        self.layout = layout
+        self.data = np.zeros(n * n + n + m * n)
+        self.P = self.data[: n * n].reshape((n, n), order="F")
+        self.c = self.data[n * n : n * n + n]
+        self.G = self.data[n * n + n :].reshape((m, n), order="F")
+        self.bounds = np.zeros(2 * m + 2 * n)
+        self.row_lower, self.row_upper = self.bounds[:m], self.bounds[m : 2 * m]
+        self.x_lower, self.x_upper = self.bounds[2 * m : 2 * m + n], self.bounds[2 * m + n :]
+        self.x_upper[:] = np.inf
+
+    def is_finite(self) -> bool:
+        """Finite P, c, G and no NaN bound (an infinite bound is an absent side)."""
+        return bool(np.isfinite(self.data).all()) and not np.isnan(self.bounds).any()
+
+
+def _intersect_boxes(boxes: Sequence[Constraint], nv: int) -> tuple[np.ndarray, np.ndarray]:
+    """Intersect boxes in order, clipping each into the ones before it (lower <= upper)."""
+    if not boxes:
+        return np.full(nv, -np.inf), np.full(nv, np.inf)
+    lower, upper = boxes[0].lower, boxes[0].upper
+    for box in boxes[1:]:
+        lower_next = np.minimum(np.maximum(box.lower, lower), upper)
+        upper = np.maximum(np.minimum(box.upper, upper), lower_next)
+        lower = lower_next
+    return lower, upper
+
+
+class ReflexQP:
+    """Joint velocities that track the tasks under the limits: eq. (6) of the paper.
+
+    Args:
+        kinematics: The backend the tasks and limits are evaluated with.
+        tasks: Cost terms; include a :class:`~reflex_envs.control.PostureTask` (damping) so
+            the problem is strictly convex.
+        limits: Constraints; boxes are intersected in this order (velocity limit first).
+        solver: ``"piqp"`` (persistent dense solver) or any name in
+            ``qpsolvers.available_solvers`` (a fresh solve each step, for comparison).
+        slack_weight: Penalty of the soft rows' shared slack, ``slack_weight * (s + s^2/2)``.
+        solver_settings: piqp settings (``solver.settings.<name>``; defaults
+            ``preconditioner_iter=0``, ``eps_abs=1e-10``, ``eps_rel=1e-11``: the damping-only
+            directions are flat, so loose tolerances leave them ~1e-4 rad/s off) or keyword
+            arguments for ``qpsolvers.solve_problem``.
+
+    Building the problem (:meth:`build`) is separate from solving it (:meth:`solve`). The
+    constructor evaluates everything once at the kinematics' current configuration, so bad
+    site or geom names raise a ValueError here.
+    """
+
+    def __init__(
+        self,
+        kinematics: Kinematics,
+        tasks: Sequence[Task],
+        limits: Sequence[Limit],
+        *,
+        solver: str = PIQP,
+        slack_weight: float = 1e4,
+        solver_settings: Mapping[str, Any] | None = None,
+    ):
+        if not tasks:
+            raise ValueError("the QP needs at least one task")
+        if solver != PIQP:
+            import qpsolvers
+
+            available = [PIQP, *sorted(s for s in qpsolvers.available_solvers if s != PIQP)]
+            if solver not in available:
+                names = ", ".join(available)
+                raise ValueError(f"unknown QP solver {solver!r}; available: {names}")
+        if not np.isfinite(slack_weight) or slack_weight <= 0.0:
+            raise ValueError(f"slack_weight must be finite and > 0, got {slack_weight}")
+        self.kinematics = kinematics
+        self.tasks = tuple(tasks)
+        self.limits = tuple(limits)
+        self.solver = solver
+        self.slack_weight = float(slack_weight)
+        self._settings = dict(_PIQP_DEFAULTS if solver == PIQP else {})
+        self._settings.update(solver_settings or {})
+        if solver == PIQP:
+            valid = {n for n in dir(piqp.DenseSolver().settings) if not n.startswith("_")}
+            unknown = sorted(set(self._settings) - valid)
+            if unknown:
+                raise ValueError(f"unknown piqp settings {unknown}; valid: {sorted(valid)}")
+        self._piqp: piqp.DenseSolver | None = None
+        self._buffers: _Buffers | None = None
+        self._assemble()
+
+    def build(self, q: np.ndarray) -> QPProblem:
+        """The problem at joint positions q [rad] (a copy, safe to keep)."""
+        self.kinematics.update(q)
+        b = self._assemble()
+        return QPProblem(
+            b.P.copy(),
+            b.c.copy(),
+            b.G.copy(),
+            b.row_lower.copy(),
+            b.row_upper.copy(),
+            b.x_lower.copy(),
+            b.x_upper.copy(),
+            self.kinematics.nv,
+        )
+
+    def solve(self, q: np.ndarray) -> QPResult:
+        """Joint velocity for one step at joint positions q [rad]; holds (zeros) on failure."""
+        if not np.isfinite(q).all():
+            return self._hold("non_finite_input")
+        self.kinematics.update(q)
+        b = self._assemble()
+        nv = self.kinematics.nv
+        if not b.is_finite():
+            return self._hold("non_finite_problem")
+        try:
+            x, status, iterations = (
+                self._solve_piqp(b) if self.solver == PIQP else self._solve_qpsolvers(b)
+            )
+        except Exception as error:  # any solver failure holds the robot
+            return self._hold(f"solver_error: {type(error).__name__}: {error}")
+        if status != SOLVED:
+            return self._hold(status, iterations)
+        if x is None or not np.isfinite(x).all():
+            return self._hold("non_finite_solution", iterations)
+        slack = float(max(x[nv], 0.0)) if x.size > nv else 0.0
+        return QPResult(x[:nv].copy(), SOLVED, slack, iterations)
+
+    def _hold(self, status: str, iterations: int | None = None) -> QPResult:
+        return QPResult(np.zeros(self.kinematics.nv), status, 0.0, iterations)
+
+    def _assemble(self) -> _Buffers:
+        kinematics = self.kinematics
+        nv = kinematics.nv
+        residuals = [task.compute_residual(kinematics) for task in self.tasks]
+        constraints = [limit.compute_constraint(kinematics) for limit in self.limits]
+        boxes = [c for c in constraints if c.G is None]
+        rows = [c for c in constraints if c.G is not None]
+        b = self._buffers_for(rows, nv)
+        A = np.concatenate([r.A for r in residuals])
+        b.P[:nv, :nv] = 2.0 * (A.T @ A)
+        b.c[:nv] = -2.0 * (np.concatenate([r.b for r in residuals]) @ A)
+        start = 0
+        for row in rows:
+            stop = start + len(row.lower)
+            b.G[start:stop, :nv] = row.G
+            b.row_lower[start:stop] = row.lower
+            b.row_upper[start:stop] = row.upper
+            start = stop
+        b.x_lower[:nv], b.x_upper[:nv] = _intersect_boxes(boxes, nv)
+        return b
+
+    def _buffers_for(self, rows: Sequence[Constraint], nv: int) -> _Buffers:
+        """The buffers for this row layout, rebuilt (and the solver set up again) if it moved."""
+        layout = tuple((len(row.lower), row.soft) for row in rows)
+        if self._buffers is not None and self._buffers.layout == layout:
+            return self._buffers
+        for row in rows:
+            if row.G.shape != (len(row.lower), nv) or len(row.upper) != len(row.lower):
+                raise ValueError(f"constraint rows of shape {row.G.shape} do not fit {nv} joints")
+            if row.soft and np.any(np.isfinite(row.upper)):
+                raise ValueError("soft rows must be lower bounds only (upper = inf)")
+        n_slack = int(any(soft for _, soft in layout))
+        b = _Buffers(nv, n_slack, layout)
+        if n_slack:
+            b.P[nv, nv] = self.slack_weight
+            b.c[nv] = self.slack_weight
+            start = 0
+            for size, soft in layout:
+                b.G[start : start + size, nv] = float(soft)
+                start += size
+        self._buffers = b
+        self._piqp = None
+        return b
+
+    def _solve_piqp(self, b: _Buffers) -> tuple[np.ndarray, str, int]:
+        G = b.G if b.G.shape[0] else None
+        h_l = b.row_lower if G is not None else None
+        h_u = b.row_upper if G is not None else None
+        if self._piqp is None:
+            solver = piqp.DenseSolver()
+            for name, value in self._settings.items():
+                setattr(solver.settings, name, value)
+            solver.setup(b.P, b.c, None, None, G, h_l, h_u, b.x_lower, b.x_upper)
+            self._piqp = solver
+        else:
+            self._piqp.update(P=b.P, c=b.c, G=G, h_l=h_l, h_u=h_u, x_l=b.x_lower, x_u=b.x_upper)
+        status = self._piqp.solve()
+        name = status.name.removeprefix("PIQP_").lower()
+        return self._piqp.result.x, name, int(self._piqp.result.info.iter)
+
+    def _solve_qpsolvers(self, b: _Buffers) -> tuple[np.ndarray | None, str, None]:
+        import qpsolvers
+
+        problem = QPProblem(
+            b.P, b.c, b.G, b.row_lower, b.row_upper, b.x_lower, b.x_upper, self.kinematics.nv
+        )
+        result = qpsolvers.solve_problem(
+            problem.to_qpsolvers(), solver=self.solver, **self._settings
+        )
+        return result.x, SOLVED if result.found else "failed", None

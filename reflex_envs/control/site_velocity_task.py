@@ -1,0 +1,62 @@
+"""Tracking of one site's world-frame velocity (linear or angular): the terms of eq. (6)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from reflex_envs.control.kinematics import Kinematics
+from reflex_envs.control.task import Residual, Task, check_weight
+
+
+class SiteVelocityTask(Task):
+    """Cost ``weight * ||J(q) qdot - v_target||^2`` for 3 rows of one site's Jacobian.
+
+    Subclasses pick the rows: linear (:class:`LinearVelocityTask`) or angular
+    (:class:`AngularVelocityTask`). The target is a world-frame vector set each step with
+    :meth:`set_target`; it starts at zero.
+
+    Args:
+        site: Name of the site (e.g. ``"fingertip1"``, ``"palm_site"``).
+        weight: Task weight (>= 0; 0 switches the task off).
+    """
+
+    rows: slice
+    """Rows of the world-aligned site Jacobian [linear; angular] that this task tracks."""
+
+    def __init__(self, site: str, weight: float = 1.0):
+        self.site = site
+        self._weight = check_weight(weight)
+        self._target_world = np.zeros(3)
+
+    @property
+    def weight(self) -> float:
+        """Task weight (>= 0), settable per step (the paper's alpha_i)."""
+        return self._weight
+
+    @weight.setter
+    def weight(self, weight: float) -> None:
+        self._weight = check_weight(weight)
+
+    @property
+    def target_world(self) -> np.ndarray:
+        """The tracked velocity, world frame (a copy), shape (3,)."""
+        return self._target_world.copy()
+
+    def set_target(self, target_world: np.ndarray) -> None:
+        """Set the velocity to track, world frame, shape (3,)."""
+        target = np.asarray(target_world, dtype=float)
+        if target.shape != (3,) or not np.isfinite(target).all():
+            raise ValueError(f"a velocity target must be 3 finite numbers, got {target_world}")
+        self._target_world[:] = target
+
+    def compute_jacobian(self, kinematics: Kinematics) -> np.ndarray:
+        """The tracked rows of the site's world-aligned Jacobian, shape (3, nv)."""
+        return kinematics.site_jacobian(self.site)[self.rows]
+
+    def compute_residual(self, kinematics: Kinematics) -> Residual:
+        if self._weight == 0.0:  # switched off: skip the Jacobian
+            return Residual(np.zeros((0, kinematics.nv)), np.zeros(0))
+        root_weight = np.sqrt(self._weight)
+        return Residual(
+            root_weight * self.compute_jacobian(kinematics), root_weight * self._target_world
+        )

@@ -1,0 +1,57 @@
+"""The contract of a QP task: a least-squares cost in the joint velocity qdot [rad/s]."""
+
+from __future__ import annotations
+
+import abc
+from typing import NamedTuple
+
+import numpy as np
+
+from reflex_envs.control.kinematics import Kinematics
+
+
+class Objective(NamedTuple):
+    """Cost ``0.5 qdot^T H qdot + c^T qdot`` (constant dropped), qdot in rad/s."""
+
+    H: np.ndarray
+    """Hessian, shape (nv, nv)."""
+    c: np.ndarray
+    """Linear term, shape (nv,)."""
+
+    def value(self, qdot: np.ndarray) -> float:
+        """The cost at qdot [rad/s] (without the dropped constant)."""
+        return float(0.5 * qdot @ self.H @ qdot + self.c @ qdot)
+
+
+class Residual(NamedTuple):
+    """Cost ``||A qdot - b||^2``, weights folded into A and b, qdot in rad/s."""
+
+    A: np.ndarray
+    """Shape (r, nv); r = 0 for a task that is switched off."""
+    b: np.ndarray
+    """Shape (r,)."""
+
+
+def check_weight(weight: float) -> float:
+    """A task weight as a float; a ValueError unless it is finite and >= 0."""
+    value = float(weight)
+    if not np.isfinite(value) or value < 0.0:
+        raise ValueError(f"a task weight must be finite and >= 0, got {weight}")
+    return value
+
+
+class Task(abc.ABC):
+    """A least-squares term of the QP's cost at the kinematics' current configuration.
+
+    Subclasses give the residual; the QP stacks all residuals and forms ``H = 2 W^T W`` once.
+    """
+
+    @abc.abstractmethod
+    def compute_residual(self, kinematics: Kinematics) -> Residual:
+        """This task's (A, b) at the configuration of the last ``kinematics.update``."""
+        raise NotImplementedError
+
+    def compute_objective(self, kinematics: Kinematics) -> Objective:
+        """This task's (H, c) = (2 A^T A, -2 A^T b): its contribution to the QP's cost."""
+        A, b = self.compute_residual(kinematics)
+        return Objective(2.0 * (A.T @ A), -2.0 * (b @ A))

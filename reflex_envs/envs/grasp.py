@@ -1,0 +1,461 @@
+"""ReflexEnvs/Grasp-v0 and its variants: the simulated 15-DoF arm-hand closing on an object."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from reflex_envs.control import FingertipController
+from reflex_envs.envs.grasp_config import GraspTaskConfig
+from reflex_envs.envs.lift_test import LiftTest
+from reflex_envs.envs.pregrasp import EpisodeSetup, sample_setup
+from reflex_envs.envs.validation import validate_action
+from reflex_envs.geometry import grasp_angles
+from reflex_envs.sensors import TactileNoise, TactileReading, TactileSensor, ideal_reading
+from reflex_envs.sim.objects import (
+    FAMILIES,
+    OBJECT_BODY,
+    OBJECT_JOINT,
+    PAPER_FAMILIES,
+    ObjectSpec,
+    add_object,
+)
+from reflex_envs.sim.physics import PhysicsDiverged, hold_configuration, step_joint_velocity
+from reflex_envs.sim.robot import JOINTS, RobotInfo
+from reflex_envs.sim.scene import build_controller_model, robot_scene_spec
+
+HOME_ARM = np.array([0.2442, 0.3613, 2.7839, -1.4274, 0.1265, -1.3755, 3.0248])
+"""Arm configuration [rad] with the palm at (0.45, 0, 0.45) m pointing down, pinch axis along
+world y (least-squares IK of the palm pose); the fingertips clear every object from here."""
+PALM_DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+"""World-from-palm rotation of the pre-grasp: palm x (approach) down, palm y along world y."""
+FORCE_RANGE = 30.0
+"""Observation bound of each tactile force component [N] (the sensor's normal range)."""
+_SPEED_BOUND = 100.0
+"""Observation bound of joint velocities [rad/s]; faster is treated as a physics blow-up."""
+
+
+@lru_cache(maxsize=32)
+def _scene_model(obj: ObjectSpec) -> mujoco.MjModel:
+    """The robot, table and ``obj`` compiled once per object spec (MjSpec composition)."""
+    spec = robot_scene_spec()
+    add_object(spec, obj, pos=np.zeros(3), quat=np.array([1.0, 0.0, 0.0, 0.0]))
+    return spec.compile()
+
+
+class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
+    """The arm-hand closes on an object from an imprecise pre-grasp, sensing only by touch.
+
+    Lee et al.'s simulation study (Sec. IV-C): a 7-DoF arm with an 8-DoF two-finger hand and
+    10 mm spherical tactile fingertips. Each reset draws an object (``objects``, ``sizes``) and a
+    pose from ``env.np_random``, and reaches (eq. 9, through the joint-space QP) to a pre-closure
+    configuration whose target carries the paper's perception error, scaled by
+    ``pregrasp_error``: boxes rotated about the vertical, cylinders offset horizontally,
+    ellipsoids vertically. The fingers are open and not touching; closing them makes contact.
+
+    Observation (``Dict`` of float32 ``Box``es, identical for sim and hardware):
+
+    ===================  =======  ==============================================================
+    key                  shape    meaning
+    ===================  =======  ==============================================================
+    ``qpos``, ``qvel``   (15,)    arm joints 1-7, then (splay, MCP, PIP, DIP) x 2 [rad, rad/s]
+    ``fingertip_pos``    (2, 3)   fingertip sphere centres, world frame [m] (forward kinematics)
+    ``fingertip_quat``   (2, 4)   fingertip frames, world, wxyz (z toward the pinching side)
+    ``tactile_prob``     (2,)     contact probability as the sensor reports it
+    ``tactile_point``    (2, 3)   contact point on the sphere, fingertip frame [m] (0 if none)
+    ``tactile_force``    (2, 3)   contact force on the fingertip, fingertip frame [N]
+    ``contact_point``    (2, 3)   the sensed contact in the world frame [m] (0 if none)
+    ``contact_normal``   (2, 3)   unit normal out of the fingertip (into the object), world
+    ===================  =======  ==============================================================
+
+    ``contact_point`` and ``contact_normal`` are computed from the sensor reading and the
+    fingertip pose, as a robot would; no simulator state enters the observation.
+
+    Action: ``Box(-1, 1, (16,), float32)``. ``a[:15]`` is the joint velocity command as a fraction
+    of each joint's velocity limit (MJCF); ``a[15] > 0`` asks for the lift test. Values outside
+    [-1, 1] are clipped; NaN, inf or a wrong shape raise ValueError. Joint velocities are tracked
+    at 1 kHz by PD on an integrated target with gravity compensation; one step is 5 ms.
+
+    Lift test: once asked for, the env ignores the joint commands and runs the same script for
+    every policy (squeeze, raise 10 cm, hold 1 s; :class:`LiftTest`), then terminates.
+    ``info["is_success"]``: the object is still between the fingertips and above the table.
+
+    Reward (shaping for learning; reward == sum of ``info["reward_*"]``): ``reward_contact``
+    per fingertip truly touching the object, ``reward_angle`` times the decrease of the true mean
+    grasp angle while both touch, ``reward_success`` at a successful lift, ``reward_knocked``
+    when the object is knocked away (weights in :class:`GraspTaskConfig`).
+
+    Truncation: ``max_episode_seconds``, the object knocked away (``info["knocked_away"]``), or a
+    physics blow-up (``info["physics_diverged"]``; the last finite observation is returned).
+
+    ``info`` (privileged, for metrics only): ``object_pos``, ``object_quat``, ``true_contact``
+    (2,), ``true_grasp_angle_deg`` (mean of phi_1, phi_2; None unless both fingertips touch),
+    ``lifting``, ``qp_status``; at the end
+    of an episode also ``is_success``, ``grasp_angle_at_lift_deg``,
+    ``measured_grasp_angle_at_lift_deg``, ``time_to_lift_s``, ``object_displacement_m`` (NaN when
+    no lift was asked for), ``object_family`` and ``object_size``.
+
+    Args:
+        objects: families to draw from: "box", "cylinder", "ellipsoid" (the paper's, five sizes
+            each), "superquadric", "torus" (procedural).
+        sizes: indices (0-4, smallest first) of the paper sizes to draw from; None for all.
+        tactile_noise: "none", "paper", "harsh", or a :class:`~reflex_envs.sensors.TactileNoise`.
+        pregrasp_error: scale of the pre-grasp error (0 = perfect pre-grasp).
+        max_episode_seconds: time limit [s].
+        render_mode: None, "rgb_array" or "human".
+        width, height: rgb_array frame size [px].
+        config: task constants (:class:`GraspTaskConfig`).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
+
+    def __init__(
+        self,
+        objects: tuple[str, ...] | list[str] | str = PAPER_FAMILIES,
+        sizes: tuple[int, ...] | list[int] | None = None,
+        tactile_noise: str | TactileNoise = "paper",
+        pregrasp_error: float = 1.0,
+        max_episode_seconds: float = 8.0,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+        config: GraspTaskConfig | None = None,
+    ) -> None:
+        EzPickle.__init__(
+            self, objects, sizes, tactile_noise, pregrasp_error, max_episode_seconds,
+            render_mode, width, height, config,
+        )  # fmt: skip
+        families = (objects,) if isinstance(objects, str) else tuple(objects)
+        unknown = [f for f in families if f not in FAMILIES]
+        if not families or unknown:
+            raise ValueError(f"unknown object families {unknown}; valid: {', '.join(FAMILIES)}")
+        if sizes is not None:
+            sizes = tuple(int(s) for s in sizes)
+            if not sizes or any(not 0 <= s < 5 for s in sizes):
+                raise ValueError(f"sizes must be indices in 0..4, got {sizes}")
+        if not (np.isfinite(pregrasp_error) and pregrasp_error >= 0):
+            raise ValueError(f"pregrasp_error must be >= 0, got {pregrasp_error!r}")
+        if not (np.isfinite(max_episode_seconds) and max_episode_seconds > 0):
+            raise ValueError(f"max_episode_seconds must be > 0, got {max_episode_seconds!r}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.families = families
+        self.sizes = sizes
+        self.pregrasp_error = float(pregrasp_error)
+        self.max_episode_seconds = float(max_episode_seconds)
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+        self.config = config or GraspTaskConfig()
+        self.controller = FingertipController(build_controller_model())
+        self.robot: RobotInfo = self.controller.robot
+        self.sensor = TactileSensor(tactile_noise, self.robot.fingertip_radius)
+        self.dt = self.config.substeps * self.controller.model.opt.timestep
+        self.observation_space = self._make_observation_space()
+        self.action_space = spaces.Box(-1.0, 1.0, (len(JOINTS) + 1,), np.float32)
+
+        self.model: mujoco.MjModel | None = None
+        self.data: mujoco.MjData | None = None
+        self._renderer: mujoco.Renderer | None = None
+        self._viewer = None
+
+    # ------------------------------------------------------------------ spaces
+    def _make_observation_space(self) -> spaces.Dict:
+        r = self.robot
+        margin = 0.2  # [rad] joints may overshoot their range slightly under contact
+        q_low = (r.q_min - margin).astype(np.float32)
+        q_high = (r.q_max + margin).astype(np.float32)
+        radius = np.float32(1.01 * r.fingertip_radius)
+        box = spaces.Box
+        return spaces.Dict(
+            {
+                "qpos": box(q_low, q_high, dtype=np.float32),
+                "qvel": box(-_SPEED_BOUND, _SPEED_BOUND, (len(JOINTS),), np.float32),
+                "fingertip_pos": box(-3.0, 3.0, (2, 3), np.float32),
+                "fingertip_quat": box(-1.0, 1.0, (2, 4), np.float32),
+                "tactile_prob": box(0.0, 1.0, (2,), np.float32),
+                "tactile_point": box(-radius, radius, (2, 3), np.float32),
+                "tactile_force": box(-FORCE_RANGE, FORCE_RANGE, (2, 3), np.float32),
+                "contact_point": box(-3.0, 3.0, (2, 3), np.float32),
+                "contact_normal": box(-1.0, 1.0, (2, 3), np.float32),
+            }
+        )
+
+    # ------------------------------------------------------------------ reset
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(f"GraspEnv.reset takes no options, got {sorted(options)}")
+        rng = self.np_random
+        setup = sample_setup(rng, self.families, self.sizes, self.pregrasp_error, self.config)
+        self.setup = setup
+        self.model = _scene_model(setup.obj)
+        self.data = mujoco.MjData(self.model)
+        self._object_body = self.model.body(OBJECT_BODY).id
+        self._place_object(setup)
+        q = self._pregrasp_configuration(setup)
+        self.data.qpos[self.robot.qpos_adr] = q
+        hold_configuration(self.model, self.data, self.robot)
+        for _ in range(self.config.settle_steps):
+            step_joint_velocity(self.model, self.data, self.robot, np.zeros(len(JOINTS)),
+                                self.config.substeps)  # fmt: skip
+        self.data.time = 0.0
+        self.sensor.reset(np.random.default_rng(rng.integers(2**63)))
+        self._lift: LiftTest | None = None
+        self._lift_metrics: dict[str, Any] = {}
+        self._object_start = self._object_pos().copy()
+        ideal = ideal_reading(self.model, self.data, self.robot)
+        self._true_angle = self._true_mean_angle(ideal)
+        self._obs = self._observation(self.sensor(ideal, 0.0))
+        self._qp_status = "ok"
+        return self._obs, self._info(ideal)
+
+    def _home_configuration(self) -> np.ndarray:
+        """Arm at :data:`HOME_ARM`, fingers pre-shaped open with the fingertips facing."""
+        q = np.zeros(len(JOINTS))
+        q[:7] = HOME_ARM
+        opening = self.config.finger_opening
+        for finger in (1, 2):
+            q[JOINTS.index(f"finger{finger}_mcp")] = -opening
+            q[JOINTS.index(f"finger{finger}_pip")] = opening
+        return q
+
+    def _pregrasp_configuration(self, setup: EpisodeSetup) -> np.ndarray:
+        """Reach (eq. 9 through the QP) from home to the pre-closure configuration.
+
+        The reach runs on the controller's model (robot and table, no object) and integrates
+        joint velocities kinematically at the control period: first to a point above the target,
+        then down to it, with the palm held pointing down.
+        """
+        c = self.config
+        q = self._home_configuration()
+        above = setup.reach_target.copy()
+        above[2] = max(above[2], setup.position[2] + setup.obj.rest_height + c.palm_clearance)
+        for waypoint in (above, setup.reach_target):
+            for _ in range(c.reach_max_steps):
+                result = self.controller.reach_step(q, waypoint, PALM_DOWN)
+                q = np.clip(q + result.qdot * self.dt, self.robot.q_min, self.robot.q_max)
+                centre = self.controller.reach.fingertip_centre(q)
+                if np.linalg.norm(centre - waypoint) < c.reach_tolerance:
+                    break
+        return q
+
+    def _lift_command(self) -> np.ndarray:
+        """Joint velocities [rad/s] of the lift test's next step, through the same QP."""
+        tips = self.data.site_xpos[self.robot.fingertip_site_ids]
+        result = self.controller.track(
+            self.data.qpos[self.robot.qpos_adr], self._lift.fingertip_velocities(tips)
+        )
+        self._qp_status = result.status
+        return result.qdot
+
+    def _place_object(self, setup: EpisodeSetup) -> None:
+        joint = self.model.joint(OBJECT_JOINT)
+        adr = joint.qposadr[0]
+        half = 0.5 * setup.yaw
+        self.data.qpos[adr : adr + 3] = setup.position
+        self.data.qpos[adr + 3 : adr + 7] = [np.cos(half), 0.0, 0.0, np.sin(half)]
+
+    # ------------------------------------------------------------------ step
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        if self.data is None:
+            raise RuntimeError("call reset() before step()")
+        a = validate_action(action, self.action_space)
+        if self._lift is None and a[15] > 0.0:
+            self._start_lift()
+        if self._lift is not None:
+            qdot = self._lift_command()
+        else:
+            qdot = a[:15] * self.robot.v_max
+        try:
+            step_joint_velocity(self.model, self.data, self.robot, qdot, self.config.substeps)
+        except PhysicsDiverged as exc:
+            return self._end_diverged(str(exc))
+        ideal = ideal_reading(self.model, self.data, self.robot)
+        self._obs = self._observation(self.sensor(ideal, float(self.data.time)))
+
+        c = self.config
+        true_contact = ideal.prob > 0.5
+        angle = self._true_mean_angle(ideal)
+        rewards = {
+            "reward_contact": c.reward_contact * float(true_contact.sum()),
+            "reward_angle": 0.0,
+            "reward_success": 0.0,
+            "reward_knocked": 0.0,
+        }
+        if np.isfinite(angle) and np.isfinite(self._true_angle):
+            rewards["reward_angle"] = c.reward_angle * (self._true_angle - angle)
+        self._true_angle = angle
+
+        terminated = truncated = False
+        knocked = self._lift is None and self._object_displacement() > c.knocked_distance
+        if self._lift is not None and self._lift.done:
+            terminated = True
+            success = self._lift_succeeded()
+            self._lift_metrics["is_success"] = success
+            rewards["reward_success"] = c.reward_success * success
+        elif knocked:
+            truncated = True
+            rewards["reward_knocked"] = c.reward_knocked
+        elif self.data.time >= self.max_episode_seconds - 1e-9:
+            truncated = True
+        info = self._info(ideal)
+        info.update(rewards)
+        info["knocked_away"] = bool(knocked)
+        if terminated or truncated:
+            info.update(self._episode_metrics())
+        if self.render_mode == "human":
+            self.render()
+        return self._obs, float(sum(rewards.values())), terminated, truncated, info
+
+    def _end_diverged(self, message: str) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
+        """Truncate on a physics blow-up, returning the last finite observation."""
+        info = {"physics_diverged": True, "error": message, **self._episode_metrics()}
+        self.data = None  # the state is unusable until the next reset
+        return self._obs, 0.0, False, True, info
+
+    # ------------------------------------------------------------------ lift test
+    def _start_lift(self) -> None:
+        ideal = ideal_reading(self.model, self.data, self.robot)
+        self._lift = LiftTest(self.config, self.dt)
+        measured = self._measured_mean_angle(self._obs)
+        self._lift_metrics = {
+            "grasp_angle_at_lift_deg": float(np.rad2deg(self._true_mean_angle(ideal))),
+            "measured_grasp_angle_at_lift_deg": float(np.rad2deg(measured)),
+            "time_to_lift_s": float(self.data.time),
+            "object_displacement_m": self._object_displacement(),
+        }
+
+    def _lift_succeeded(self) -> bool:
+        c = self.config
+        obj = self._object_pos()
+        tips = self.data.site_xpos[self.robot.fingertip_site_ids]
+        raised = obj[2] - self.setup.position[2] >= c.success_height
+        seg = tips[1] - tips[0]
+        s = np.clip(np.dot(obj - tips[0], seg) / np.dot(seg, seg), 0.0, 1.0)
+        between = np.linalg.norm(obj - (tips[0] + s * seg)) <= c.success_between_tips
+        return bool(raised and between)
+
+    def _episode_metrics(self) -> dict[str, Any]:
+        nan = float("nan")
+        metrics = {
+            "is_success": False,
+            "grasp_angle_at_lift_deg": nan,
+            "measured_grasp_angle_at_lift_deg": nan,
+            "time_to_lift_s": nan,
+            "object_displacement_m": nan,
+        }
+        metrics.update(self._lift_metrics)
+        metrics["object_family"] = self.setup.obj.family
+        metrics["object_size"] = self.setup.size_index
+        return metrics
+
+    # ------------------------------------------------------------------ state helpers
+    def _object_pos(self) -> np.ndarray:
+        return self.data.xpos[self._object_body]
+
+    def _object_displacement(self) -> float:
+        return float(np.linalg.norm(self._object_pos() - self._object_start))
+
+    def _true_mean_angle(self, ideal: TactileReading) -> float:
+        """Mean of phi_1, phi_2 [rad] from the true contacts; NaN unless both fingertips touch."""
+        if not np.all(ideal.prob > 0.5):
+            return float("nan")
+        points, normals = self._to_world(ideal.point)
+        return float(grasp_angles(points, normals).mean())
+
+    def _measured_mean_angle(self, obs: dict[str, np.ndarray]) -> float:
+        """Mean grasp angle [rad] from what the policy observed; NaN unless both sensed contact."""
+        if not np.all(obs["tactile_prob"] > 0.5):
+            return float("nan")
+        return float(grasp_angles(obs["contact_point"], obs["contact_normal"]).mean())
+
+    def _to_world(self, point_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World-frame contact points and unit normals (out of the tip) from tip-frame points."""
+        ids = self.robot.fingertip_site_ids
+        rot = self.data.site_xmat[ids].reshape(2, 3, 3)
+        centre = self.data.site_xpos[ids]
+        offset = np.einsum("kij,kj->ki", rot, point_local)
+        length = np.linalg.norm(offset, axis=1, keepdims=True)
+        normal = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
+        return np.where(length > 0, centre + offset, 0.0), normal
+
+    def _observation(self, reading: TactileReading) -> dict[str, np.ndarray]:
+        r = self.robot
+        ids = r.fingertip_site_ids
+        quat = np.empty((2, 4))
+        for k, site in enumerate(ids):
+            mujoco.mju_mat2Quat(quat[k], self.data.site_xmat[site])
+        point, normal = self._to_world(reading.point)
+        f32 = np.float32
+        return {
+            "qpos": self.data.qpos[r.qpos_adr].astype(f32),
+            "qvel": self.data.qvel[r.dof_adr].astype(f32),
+            "fingertip_pos": self.data.site_xpos[ids].astype(f32),
+            "fingertip_quat": quat.astype(f32),
+            "tactile_prob": reading.prob.astype(f32),
+            "tactile_point": reading.point.astype(f32),
+            "tactile_force": np.clip(reading.force, -FORCE_RANGE, FORCE_RANGE).astype(f32),
+            "contact_point": point.astype(f32),
+            "contact_normal": normal.astype(f32),
+        }
+
+    def _info(self, ideal: TactileReading) -> dict[str, Any]:
+        adr = self.model.joint(OBJECT_JOINT).qposadr[0]
+        return {
+            "object_pos": self.data.qpos[adr : adr + 3].copy(),
+            "object_quat": self.data.qpos[adr + 3 : adr + 7].copy(),
+            "true_contact": ideal.prob > 0.5,
+            "true_grasp_angle_deg": (
+                float(np.rad2deg(self._true_angle)) if np.isfinite(self._true_angle) else None
+            ),
+            "lifting": self._lift is not None,
+            "qp_status": self._qp_status,
+        }
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None or self.data is None:
+            return None
+        if self.render_mode == "human":
+            return self._render_human()
+        if self._renderer is None or self._renderer.model is not self.model:
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+        camera = mujoco.MjvCamera()
+        camera.lookat[:] = self.setup.position
+        camera.distance, camera.azimuth, camera.elevation = 0.55, 150.0, -25.0
+        self._renderer.update_scene(self.data, camera)
+        return self._renderer.render()
+
+    def _render_human(self) -> None:
+        import mujoco.viewer
+
+        if self._viewer is not None and self._viewer_model is not self.model:
+            self._viewer.close()
+            self._viewer = None
+        if self._viewer is None:
+            self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+            self._viewer_model = self.model
+        self._viewer.sync()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

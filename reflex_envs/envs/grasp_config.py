@@ -1,0 +1,70 @@
+"""The numbers of the Grasp task, in one frozen dataclass (the robot's own numbers are in MJCF)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class GraspTaskConfig:
+    """Timing, pre-grasp, lift-test, termination and reward constants of the Grasp envs.
+
+    Units: s, m, rad, m/s. Frames: world (z up, table surface at z = 0, the pinch axis of the
+    pre-grasp along world y, the approach along -z).
+    """
+
+    # Timing.
+    substeps: int = 5
+    """Physics steps (1 ms each) per control step: 200 Hz control, the tactile sensor's rate."""
+
+    # Object placement and the pre-grasp.
+    object_xy: tuple[float, float] = (0.45, 0.0)
+    """Nominal object position on the table [m]."""
+    object_xy_jitter: float = 0.02
+    """Uniform jitter of the object position on the table [m] (the reach follows it)."""
+    box_yaw_max: float = 0.6
+    """Box rotation about the vertical, uniform in +-this x pregrasp_error [rad]."""
+    cylinder_offset_max: float = 0.7
+    """Reach target offset along world x for cylinders, +-this x radius x pregrasp_error."""
+    ellipsoid_offset_max: float = 0.6
+    """Reach target offset along world z for ellipsoids, +-this x semi-axis c x pregrasp_error."""
+    other_yaw_max: float = 0.6
+    """Superquadric and torus: yaw error [rad], as for boxes."""
+    other_offset_max: float = 0.3
+    """Superquadric and torus: horizontal and vertical offset, x half-extent x pregrasp_error."""
+    finger_opening: float = 0.35
+    """Pre-shape: MCP = -opening, PIP = +opening [rad], so the fingertips face each other."""
+    reach_tolerance: float = 0.002
+    """The reach stops when the fingertip centre is this close to its target [m]."""
+    reach_max_steps: int = 600
+    """Reach iterations at the control period before giving up (3 s of motion)."""
+    palm_clearance: float = 0.03
+    """Minimum height of the palm above the object's top during the reach [m]."""
+    settle_steps: int = 20
+    """Control steps of physics after placing the robot, with zero command, before the episode."""
+
+    # The lift test, identical for every policy.
+    squeeze_speed: float = 0.02
+    """Fingertip speed toward each other during the lift test [m/s]."""
+    squeeze_time: float = 0.25
+    raise_height: float = 0.10
+    raise_time: float = 1.0
+    hold_time: float = 1.0
+    success_height: float = 0.05
+    """Success: the object's centre ends at least this much above its resting height [m] ..."""
+    success_between_tips: float = 0.03
+    """... and within this distance of the segment between the fingertip centres [m]."""
+
+    # Truncation.
+    knocked_distance: float = 0.10
+    """Truncate when the object's centre has moved this far from where it started [m]."""
+
+    # Reward shaping (see GraspEnv's docstring); reward == sum of info["reward_*"].
+    reward_contact: float = 0.01
+    """Per step and fingertip in (true) contact."""
+    reward_angle: float = 1.0
+    """Times the decrease of the true mean grasp angle [rad] while both fingertips touch."""
+    reward_success: float = 10.0
+    """At the end of a successful lift test."""
+    reward_knocked: float = -5.0
+    """When the object is knocked away."""
