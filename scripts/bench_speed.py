@@ -18,17 +18,24 @@ from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
+import mink
 import numpy as np
 
 import reflex_envs  # noqa: F401  (registers the environments)
 from policies import AntipodalPolicy
 from policies.reflex.fields import cfgd_velocity
+from reflex_envs.control import DEFAULT_COLLISION_PAIRS, FingertipController
+from reflex_envs.envs.grasp import HOME_ARM
+from reflex_envs.sim.robot import FINGERTIPS, JOINTS
+from reflex_envs.sim.scene import build_controller_model
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=10_000, help="env steps per measurement")
     parser.add_argument("--calls", type=int, default=20_000, help="calls per function timing")
+    parser.add_argument("--grasp-steps", type=int, default=3000, help="Grasp-v0 steps per rate")
+    parser.add_argument("--resets", type=int, default=30, help="Grasp-v0 resets timed")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the figures here")
     return parser.parse_args(argv)
@@ -61,6 +68,59 @@ def call_times_us(fn: Callable[[], object], calls: int) -> dict[str, float]:
         "median_us": float(np.median(times) / 1e3),
         "p99_us": float(np.percentile(times, 99) / 1e3),
     }
+
+
+def qp_step_times_us(calls: int) -> dict[str, dict[str, float]]:
+    """One eq. (6) step (kinematics, 18 collision rows, piqp) vs mink.solve_ik on the same task.
+
+    Both track the same two fingertip velocities from the same configuration with joint
+    position, velocity and collision limits; mink's variable is dq = v dt (its own formulation).
+    The two are timed interleaved, three rounds, best median each (the machine is shared).
+    """
+    dt = 0.005
+    q = np.concatenate([HOME_ARM, np.zeros(8)])
+    v = np.array([[0.05, 0.0, -0.1], [-0.05, 0.0, -0.1]])  # fingertip velocities [m/s], world
+    model = build_controller_model()
+    ours = FingertipController(model)
+    conf = mink.Configuration(model)
+    tasks = [mink.FrameTask(t, "site", position_cost=1.0, orientation_cost=0.0) for t in FINGERTIPS]
+    limits = [
+        mink.ConfigurationLimit(model),
+        mink.VelocityLimit(model, dict(zip(JOINTS, ours.robot.v_max, strict=True))),
+        mink.CollisionAvoidanceLimit(
+            model,
+            [([a], [b]) for a, b in DEFAULT_COLLISION_PAIRS],
+            minimum_distance_from_collisions=0.003,
+            collision_detection_distance=0.05,
+        ),
+    ]
+
+    def mink_step() -> np.ndarray:
+        conf.update(q)
+        for task, tip, vel in zip(tasks, FINGERTIPS, v, strict=True):
+            pose = conf.get_transform_frame_to_world(tip, "site")
+            task.set_target(
+                mink.SE3.from_rotation_and_translation(
+                    pose.rotation(), pose.translation() + vel * dt
+                )
+            )
+        return mink.solve_ik(conf, tasks, dt, "piqp", damping=1e-6, limits=limits)
+
+    rounds = {"reflex_qp": [], "mink_solve_ik": []}
+    for _ in range(3):
+        rounds["reflex_qp"].append(call_times_us(lambda: ours.track(q, v), calls))
+        rounds["mink_solve_ik"].append(call_times_us(mink_step, calls))
+    return {k: min(r, key=lambda t: t["median_us"]) for k, r in rounds.items()}
+
+
+def grasp_reset_times_s(env: gym.Env, resets: int, seed: int) -> dict[str, float]:
+    """Median and max of ``env.reset`` [s] (object draw, scene, reach to the pre-grasp)."""
+    times = []
+    for k in range(resets):
+        start = time.perf_counter()
+        env.reset(seed=seed + k)
+        times.append(time.perf_counter() - start)
+    return {"median_s": float(np.median(times)), "max_s": float(np.max(times))}
 
 
 def main(argv: list[str] | None = None) -> dict[str, object]:
@@ -113,7 +173,38 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         )
     )
 
+    grasp = gym.make("ReflexEnvs/Grasp-v0")
+    rate = env_steps_per_second(grasp, args.grasp_steps, args.seed)
+    results["grasp_random_steps_per_s"] = rate
+    rows.append(("Grasp-v0 random actions steps/s", f"{rate:,.0f}"))
+    # The same without lift requests: the policy phase alone (no scripted lift, no resets).
+    no_lift = gym.wrappers.TransformAction(
+        grasp, lambda a: np.concatenate([a[:15], [-1.0]]).astype(np.float32), grasp.action_space
+    )
+    rate = env_steps_per_second(no_lift, args.grasp_steps, args.seed)
+    results["grasp_no_lift_steps_per_s"] = rate
+    rows.append(("Grasp-v0 random joint actions, no lift, steps/s", f"{rate:,.0f}"))
+    reset = grasp_reset_times_s(grasp, args.resets, args.seed)
+    results["grasp_reset_s"] = reset
+    rows.append(("Grasp-v0 reset [s]", f"median {reset['median_s']:.3f}, max {reset['max_s']:.3f}"))
+
+    qp = qp_step_times_us(min(args.calls, 3000))
+    results["qp_step_us"] = qp
+    for name, label in (
+        ("reflex_qp", "ReflexQP step, eq. (6)"),
+        ("mink_solve_ik", "mink.solve_ik"),
+    ):
+        rows.append(
+            (f"{label} [us]", f"median {qp[name]['median_us']:.0f}, p99 {qp[name]['p99_us']:.0f}")
+        )
+    speedup = qp["mink_solve_ik"]["median_us"] / qp["reflex_qp"]["median_us"]
+    results["qp_speedup_over_mink"] = speedup
+    rows.append(("mink.solve_ik / ReflexQP", f"{speedup:.1f}x"))
+
     if "pusher_v5_steps_per_s" in results:
+        ratio = results["grasp_random_steps_per_s"] / results["pusher_v5_steps_per_s"]
+        results["grasp_over_pusher"] = ratio
+        rows.append(("Grasp-v0 (random actions) / Pusher-v5", f"{ratio:.2f}x"))
         ratio = results["antipodal_mixed_steps_per_s"] / results["pusher_v5_steps_per_s"]
         results["antipodal_over_pusher"] = ratio
         rows.append(("Antipodal-v0 (mixed) / Pusher-v5", f"{ratio:.2f}x"))

@@ -218,3 +218,16 @@ def test_a_thousand_resets_do_not_leak_memory() -> None:
         env.reset(seed=seed)
     grown_mb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
     assert grown_mb < 50, f"resident memory grew {grown_mb:.1f} MB over 1000 resets"
+
+
+def test_record_video_wrapper_writes_an_mp4(tmp_path) -> None:
+    env = gym.make("ReflexEnvs/Grasp-v0", render_mode="rgb_array", width=96, height=64,
+                   max_episode_seconds=0.1)  # fmt: skip
+    env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda k: True)
+    env.reset(seed=0)
+    truncated = False
+    while not truncated:
+        *_, truncated, _ = env.step(close_fingers())
+    env.close()
+    (video,) = tmp_path.glob("*.mp4")
+    assert video.stat().st_size > 1000

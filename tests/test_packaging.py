@@ -64,14 +64,11 @@ def test_wheel_ships_packages_and_assets(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     (wheel,) = tmp_path.glob("reflex_envs-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
-    for required in (
-        "reflex_envs/__init__.py",
-        "reflex_envs/py.typed",
-        "reflex_envs/assets/README.md",
-        "reflex_envs/envs/antipodal.py",
-        "reflex_envs/geometry/superquadric.py",
-        "policies/__init__.py",
-        "policies/reflex/fields.py",
-    ):
-        assert required in names, f"{required} missing from {wheel.name}"
+    required = {"reflex_envs/py.typed", "reflex_envs/assets/arm_hand.xml"}
+    # Every module of both packages, wherever it lives in the source tree.
+    for top in ("reflex_envs", "policies"):
+        required |= {p.relative_to(ROOT).as_posix() for p in (ROOT / top).rglob("*.py")}
+    required |= {f"reflex_envs/assets/{p.name}" for p in (ROOT / "assets").iterdir() if p.is_file()}
+    missing = sorted(required - names)
+    assert not missing, f"missing from {wheel.name}: {missing}"
     assert not any(n.startswith(("tests/", "scripts/")) for n in names)
