@@ -63,8 +63,22 @@ def test_reproduce_table1_rejects_bad_arguments() -> None:
 
 def test_bench_speed_smoke(tmp_path: Path) -> None:
     out = tmp_path / "bench.json"
-    done = _run("scripts/bench_speed.py", "--steps", "300", "--calls", "300", "--json", str(out))
+    done = _run(
+        "scripts/bench_speed.py",
+        "--steps",
+        "300",
+        "--calls",
+        "300",
+        "--grasp-steps",
+        "50",
+        "--resets",
+        "2",
+        "--json",
+        str(out),
+    )
     assert done.returncode == 0, done.stderr
     figures = json.loads(out.read_text())
     assert figures["antipodal_mixed_steps_per_s"] > 0
     assert figures["cfgd_field_us"]["median_us"] > 0
+    assert figures["grasp_no_lift_steps_per_s"] > 0
+    assert figures["qp_step_us"]["reflex_qp"]["median_us"] > 0
