@@ -210,12 +210,15 @@ def test_rgb_array_rendering_works_headless() -> None:
 
 @pytest.mark.slow
 def test_a_thousand_resets_do_not_leak_memory() -> None:
-    env = gym.make("ReflexEnvs/Grasp-v0")
-    for seed in range(50):
-        env.reset(seed=seed)
+    """Half on the paper set (cached scenes), half on tori (a new MjSpec scene every reset)."""
+    envs = [gym.make("ReflexEnvs/Grasp-v0"), gym.make("ReflexEnvs/GraspTorus-v0")]
+    for seed in range(50):  # warm up, filling the compiled-scene cache
+        for env in envs:
+            env.reset(seed=seed)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    for seed in range(1000):
-        env.reset(seed=seed)
+    for seed in range(500):
+        for env in envs:
+            env.reset(seed=1000 + seed)
     grown_mb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
     assert grown_mb < 50, f"resident memory grew {grown_mb:.1f} MB over 1000 resets"
 
