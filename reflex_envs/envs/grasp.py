@@ -234,8 +234,8 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         """Reach (eq. 9 through the QP) from home to the pre-closure configuration.
 
         The reach runs on the controller's model (robot and table, no object) and integrates
-        joint velocities kinematically at the control period: first to a point above the target,
-        then down to it, with the palm held pointing down.
+        joint velocities kinematically (``config.reach_step``): first to a point above the
+        target, then down to it, with the palm held pointing down.
         """
         c = self.config
         q = self._home_configuration()
@@ -244,7 +244,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         for waypoint in (above, setup.reach_target):
             for _ in range(c.reach_max_steps):
                 result = self.controller.reach_step(q, waypoint, PALM_DOWN)
-                q = np.clip(q + result.qdot * self.dt, self.robot.q_min, self.robot.q_max)
+                q = np.clip(q + result.qdot * c.reach_step, self.robot.q_min, self.robot.q_max)
                 centre = self.controller.reach.fingertip_centre(q)
                 if np.linalg.norm(centre - waypoint) < c.reach_tolerance:
                     break

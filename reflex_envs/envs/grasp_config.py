@@ -36,8 +36,10 @@ class GraspTaskConfig:
     """Pre-shape: MCP = -opening, PIP = +opening [rad], so the fingertips face each other."""
     reach_tolerance: float = 0.002
     """The reach stops when the fingertip centre is this close to its target [m]."""
-    reach_max_steps: int = 600
-    """Reach iterations at the control period before giving up (3 s of motion)."""
+    reach_step: float = 0.02
+    """Integration step of the kinematic reach [s] (shorter than the QP's 0.05 s horizon)."""
+    reach_max_steps: int = 150
+    """Reach iterations per waypoint before giving up (3 s of motion)."""
     palm_clearance: float = 0.03
     """Minimum height of the palm above the object's top during the reach [m]."""
     settle_steps: int = 20
