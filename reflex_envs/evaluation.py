@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -24,6 +25,10 @@ class Policy(Protocol):
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]: ...
+
+
+StepCallback = Callable[[dict[str, np.ndarray], dict[str, Any]], None]
+"""``on_step(observation, info)``: sees every observation and info of an episode, reset first."""
 
 
 @dataclass
@@ -50,15 +55,20 @@ def run_episode(
     seed: int | None = None,
     options: dict[str, Any] | None = None,
     record: bool = False,
+    on_step: StepCallback | None = None,
 ) -> EpisodeResult:
     """Reset ``env`` with ``seed`` and step ``policy`` until termination or truncation.
 
     A policy with a ``reset()`` method is reset first; the policy sees observations only.
+    ``on_step(obs, info)``, if given, is called after the reset and after every step (to collect
+    privileged metrics or render frames); it must not touch the env's state.
     """
     if hasattr(policy, "reset"):
         policy.reset()
     obs, info = env.reset(seed=seed, options=options)
     observations = [obs] if record else []
+    if on_step is not None:
+        on_step(obs, info)
     state = None
     episode_start = np.ones(1, dtype=bool)
     total, steps = 0.0, 0
@@ -71,4 +81,6 @@ def run_episode(
         steps += 1
         if record:
             observations.append(obs)
+        if on_step is not None:
+            on_step(obs, info)
     return EpisodeResult(seed, steps, total, terminated, truncated, info, observations)

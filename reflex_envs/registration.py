@@ -32,6 +32,11 @@ ENV_SPECS: dict[str, dict[str, Any]] = {
         "kwargs": {"objects": ("superquadric",)},
     },
     "ReflexEnvs/GraspTorus-v0": {"entry_point": _GRASP, "kwargs": {"objects": ("torus",)}},
+    # The same spaces over a robot connection (docs/hardware.md); a server must be running.
+    "ReflexEnvs/GraspHardware-v0": {
+        "entry_point": "reflex_envs.hardware.env:HardwareGraspEnv",
+        "kwargs": {"endpoint": "tcp://127.0.0.1:5555"},
+    },
 }
 """Every registered id with its entry point, time limit and default kwargs."""
 

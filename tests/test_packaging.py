@@ -17,9 +17,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_every_registered_id_makes_an_env() -> None:
+    """Every id builds; every simulated one also resets (the hardware one needs a server,
+    which tests/test_hardware_env.py starts)."""
     for env_id in ENV_SPECS:
         env = gym.make(env_id)
-        env.reset(seed=0)
+        if "Hardware" not in env_id:
+            env.reset(seed=0)
         env.close()
 
 

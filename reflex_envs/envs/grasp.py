@@ -13,6 +13,11 @@ from gymnasium.utils import EzPickle
 
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_config import GraspTaskConfig
+from reflex_envs.envs.grasp_observation import (
+    contacts_in_world,
+    grasp_observation,
+    grasp_observation_space,
+)
 from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.envs.pregrasp import EpisodeSetup, sample_setup
 from reflex_envs.envs.validation import validate_action
@@ -35,10 +40,17 @@ HOME_ARM = np.array([0.2442, 0.3613, 2.7839, -1.4274, 0.1265, -1.3755, 3.0248])
 world y (least-squares IK of the palm pose); the fingertips clear every object from here."""
 PALM_DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 """World-from-palm rotation of the pre-grasp: palm x (approach) down, palm y along world y."""
-FORCE_RANGE = 30.0
-"""Observation bound of each tactile force component [N] (the sensor's normal range)."""
-_SPEED_BOUND = 100.0
-"""Observation bound of joint velocities [rad/s]; faster is treated as a physics blow-up."""
+
+
+def home_configuration(config: GraspTaskConfig) -> np.ndarray:
+    """Joint positions [rad]: the arm at :data:`HOME_ARM`, the fingers pre-shaped open so the
+    fingertips face each other (MCP = -opening, PIP = +opening)."""
+    q = np.zeros(len(JOINTS))
+    q[:7] = HOME_ARM
+    for finger in (1, 2):
+        q[JOINTS.index(f"finger{finger}_mcp")] = -config.finger_opening
+        q[JOINTS.index(f"finger{finger}_pip")] = config.finger_opening
+    return q
 
 
 @lru_cache(maxsize=32)
@@ -159,35 +171,13 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self.robot: RobotInfo = self.controller.robot
         self.sensor = TactileSensor(tactile_noise, self.robot.fingertip_radius)
         self.dt = self.config.substeps * self.controller.model.opt.timestep
-        self.observation_space = self._make_observation_space()
+        self.observation_space = grasp_observation_space(self.robot)
         self.action_space = spaces.Box(-1.0, 1.0, (len(JOINTS) + 1,), np.float32)
 
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
-
-    # ------------------------------------------------------------------ spaces
-    def _make_observation_space(self) -> spaces.Dict:
-        r = self.robot
-        margin = 0.2  # [rad] joints may overshoot their range slightly under contact
-        q_low = (r.q_min - margin).astype(np.float32)
-        q_high = (r.q_max + margin).astype(np.float32)
-        radius = np.float32(1.01 * r.fingertip_radius)
-        box = spaces.Box
-        return spaces.Dict(
-            {
-                "qpos": box(q_low, q_high, dtype=np.float32),
-                "qvel": box(-_SPEED_BOUND, _SPEED_BOUND, (len(JOINTS),), np.float32),
-                "fingertip_pos": box(-3.0, 3.0, (2, 3), np.float32),
-                "fingertip_quat": box(-1.0, 1.0, (2, 4), np.float32),
-                "tactile_prob": box(0.0, 1.0, (2,), np.float32),
-                "tactile_point": box(-radius, radius, (2, 3), np.float32),
-                "tactile_force": box(-FORCE_RANGE, FORCE_RANGE, (2, 3), np.float32),
-                "contact_point": box(-3.0, 3.0, (2, 3), np.float32),
-                "contact_normal": box(-1.0, 1.0, (2, 3), np.float32),
-            }
-        )
 
     # ------------------------------------------------------------------ reset
     def reset(
@@ -216,19 +206,9 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self._object_start = self._object_pos().copy()
         ideal = ideal_reading(self.model, self.data, self.robot)
         self._true_angle = self._true_mean_angle(ideal)
-        self._obs = self._observation(self.sensor(ideal, 0.0))
+        self._obs = grasp_observation(self.data, self.robot, self.sensor(ideal, 0.0))
         self._qp_status = "ok"
         return self._obs, self._info(ideal)
-
-    def _home_configuration(self) -> np.ndarray:
-        """Arm at :data:`HOME_ARM`, fingers pre-shaped open with the fingertips facing."""
-        q = np.zeros(len(JOINTS))
-        q[:7] = HOME_ARM
-        opening = self.config.finger_opening
-        for finger in (1, 2):
-            q[JOINTS.index(f"finger{finger}_mcp")] = -opening
-            q[JOINTS.index(f"finger{finger}_pip")] = opening
-        return q
 
     def _pregrasp_configuration(self, setup: EpisodeSetup) -> np.ndarray:
         """Reach (eq. 9 through the QP) from home to the pre-closure configuration.
@@ -238,7 +218,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         target, then down to it, with the palm held pointing down.
         """
         c = self.config
-        q = self._home_configuration()
+        q = home_configuration(self.config)
         above = setup.reach_target.copy()
         above[2] = max(above[2], setup.position[2] + setup.obj.rest_height + c.palm_clearance)
         for waypoint in (above, setup.reach_target):
@@ -284,7 +264,9 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         except PhysicsDiverged as exc:
             return self._end_diverged(str(exc))
         ideal = ideal_reading(self.model, self.data, self.robot)
-        self._obs = self._observation(self.sensor(ideal, float(self.data.time)))
+        self._obs = grasp_observation(
+            self.data, self.robot, self.sensor(ideal, float(self.data.time))
+        )
 
         c = self.config
         true_contact = ideal.prob > 0.5
@@ -373,7 +355,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         """Mean of phi_1, phi_2 [rad] from the true contacts; NaN unless both fingertips touch."""
         if not np.all(ideal.prob > 0.5):
             return float("nan")
-        points, normals = self._to_world(ideal.point)
+        points, normals = contacts_in_world(self.data, self.robot, ideal.point)
         return float(grasp_angles(points, normals).mean())
 
     def _measured_mean_angle(self, obs: dict[str, np.ndarray]) -> float:
@@ -381,36 +363,6 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         if not np.all(obs["tactile_prob"] > 0.5):
             return float("nan")
         return float(grasp_angles(obs["contact_point"], obs["contact_normal"]).mean())
-
-    def _to_world(self, point_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World-frame contact points and unit normals (out of the tip) from tip-frame points."""
-        ids = self.robot.fingertip_site_ids
-        rot = self.data.site_xmat[ids].reshape(2, 3, 3)
-        centre = self.data.site_xpos[ids]
-        offset = np.einsum("kij,kj->ki", rot, point_local)
-        length = np.linalg.norm(offset, axis=1, keepdims=True)
-        normal = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
-        return np.where(length > 0, centre + offset, 0.0), normal
-
-    def _observation(self, reading: TactileReading) -> dict[str, np.ndarray]:
-        r = self.robot
-        ids = r.fingertip_site_ids
-        quat = np.empty((2, 4))
-        for k, site in enumerate(ids):
-            mujoco.mju_mat2Quat(quat[k], self.data.site_xmat[site])
-        point, normal = self._to_world(reading.point)
-        f32 = np.float32
-        return {
-            "qpos": self.data.qpos[r.qpos_adr].astype(f32),
-            "qvel": self.data.qvel[r.dof_adr].astype(f32),
-            "fingertip_pos": self.data.site_xpos[ids].astype(f32),
-            "fingertip_quat": quat.astype(f32),
-            "tactile_prob": reading.prob.astype(f32),
-            "tactile_point": reading.point.astype(f32),
-            "tactile_force": np.clip(reading.force, -FORCE_RANGE, FORCE_RANGE).astype(f32),
-            "contact_point": point.astype(f32),
-            "contact_normal": normal.astype(f32),
-        }
 
     def _info(self, ideal: TactileReading) -> dict[str, Any]:
         adr = self.model.joint(OBJECT_JOINT).qposadr[0]

@@ -1,0 +1,57 @@
+"""Benchmark policies on the Grasp envs: episodes, statistics, JSON and tables.
+
+The figures (:mod:`reflex_envs.benchmarking.figures`) and rendered frames and videos
+(:mod:`reflex_envs.benchmarking.frames`) need the ``plots`` extra and are imported on their own.
+"""
+
+from reflex_envs.benchmarking.episodes import (
+    AngleTrace,
+    EpisodeJob,
+    EpisodeRecord,
+    PolicySource,
+    benchmark_jobs,
+    make_policy,
+    run_benchmark,
+    run_job,
+    run_jobs,
+)
+from reflex_envs.benchmarking.policy_specs import (
+    POLICY_REGISTRY,
+    PolicySpecError,
+    register_policy,
+    resolve_policy,
+    valid_specs,
+)
+from reflex_envs.benchmarking.summary import (
+    ALL_FAMILIES,
+    Summary,
+    format_table,
+    iqr,
+    median,
+    results_json,
+    summarize,
+)
+
+__all__ = [
+    "ALL_FAMILIES",
+    "POLICY_REGISTRY",
+    "AngleTrace",
+    "EpisodeJob",
+    "EpisodeRecord",
+    "PolicySource",
+    "PolicySpecError",
+    "Summary",
+    "benchmark_jobs",
+    "format_table",
+    "iqr",
+    "make_policy",
+    "median",
+    "register_policy",
+    "resolve_policy",
+    "results_json",
+    "run_benchmark",
+    "run_job",
+    "run_jobs",
+    "summarize",
+    "valid_specs",
+]

@@ -1,0 +1,245 @@
+"""Benchmark episodes: policies x env ids x seeds, each episode reduced to its metrics.
+
+Every episode gets a fresh env and a fresh policy (resolved from its spec, or a deep copy of the
+object given), so a record depends only on (policy, env id, env kwargs, seed): the same in any
+order and with any number of worker processes.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+from reflex_envs.benchmarking.policy_specs import resolve_policy
+from reflex_envs.evaluation import Policy, run_episode
+from reflex_envs.geometry import grasp_angles
+
+PolicySource = str | Policy
+"""A policy spec (:func:`resolve_policy`) or a policy object (deep-copied for each episode)."""
+
+
+@dataclass(frozen=True)
+class AngleTrace:
+    """The grasp angle over one episode, one entry per observation (reset first), for Fig. 12."""
+
+    t_s: np.ndarray
+    """Simulated time of each observation [s]."""
+    true_angle_deg: np.ndarray
+    """True mean angle 0.5(phi_1 + phi_2) [deg]; NaN unless both fingertips truly touch."""
+    measured_angle_deg: np.ndarray
+    """The same from the observed contacts [deg]; NaN unless both fingertips sense contact."""
+    both_contact: np.ndarray
+    """Both fingertips truly touching the object (bool)."""
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """The metrics of one benchmark episode (NaN where undefined)."""
+
+    policy: str
+    env: str
+    seed: int
+    object_family: str
+    object_size: int
+    is_success: bool
+    lifted: bool
+    """The policy asked for the lift test."""
+    angle_at_lift_deg: float
+    """True mean angle at the lift request [deg]; NaN without a lift or without both contacts."""
+    measured_angle_at_lift_deg: float
+    time_to_lift_s: float
+    """Simulated time of the lift request [s]; NaN without a lift."""
+    displacement_m: float
+    """Object displacement before the lift [m]: at the request, or at the end without one."""
+    steps: int
+    outcome: str
+    """"lift test", "time limit", "knocked away" or "physics diverged"."""
+    trace: AngleTrace | None = field(default=None, compare=False)
+
+    def metrics(self) -> dict[str, Any]:
+        """The record without its trace, JSON-ready (NaN as None)."""
+        out = asdict(self)
+        del out["trace"]
+        return {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class EpisodeJob:
+    """Everything one episode needs; picklable for worker processes."""
+
+    policy: str
+    source: PolicySource
+    env: str
+    env_kwargs: dict[str, Any]
+    seed: int
+    trace: bool = False
+
+
+class _Collector:
+    """``on_step`` callback gathering the privileged signals the final info does not hold."""
+
+    def __init__(self, trace: bool) -> None:
+        self.trace = trace
+        self.first_pos: np.ndarray | None = None
+        self.last_pos: np.ndarray | None = None
+        self.true: list[float] = []
+        self.measured: list[float] = []
+        self.both: list[bool] = []
+
+    def __call__(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
+        if "object_pos" in info:
+            self.last_pos = np.array(info["object_pos"], dtype=float)
+            if self.first_pos is None:
+                self.first_pos = self.last_pos
+        if not self.trace or "true_contact" not in info:
+            return
+        angle = info["true_grasp_angle_deg"]
+        self.true.append(math.nan if angle is None else float(angle))
+        self.both.append(bool(np.all(info["true_contact"])))
+        measured = math.nan
+        if np.all(obs["tactile_prob"] > 0.5):
+            angles = grasp_angles(obs["contact_point"], obs["contact_normal"])
+            measured = float(np.rad2deg(angles.mean()))
+        self.measured.append(measured)
+
+    def displacement(self) -> float:
+        if self.first_pos is None or self.last_pos is None:
+            return math.nan
+        return float(np.linalg.norm(self.last_pos - self.first_pos))
+
+    def angle_trace(self, dt: float) -> AngleTrace:
+        return AngleTrace(
+            t_s=dt * np.arange(len(self.true)),
+            true_angle_deg=np.array(self.true),
+            measured_angle_deg=np.array(self.measured),
+            both_contact=np.array(self.both, dtype=bool),
+        )
+
+
+def make_policy(source: PolicySource) -> Policy:
+    """A fresh policy: ``source`` resolved if it is a spec, else a deep copy of it."""
+    return resolve_policy(source) if isinstance(source, str) else copy.deepcopy(source)
+
+
+def run_job(job: EpisodeJob) -> EpisodeRecord:
+    """Run one benchmark episode in a fresh env with a fresh policy."""
+    env = gym.make(job.env, **job.env_kwargs)
+    collector = _Collector(job.trace)
+    try:
+        result = run_episode(env, make_policy(job.source), seed=job.seed, on_step=collector)
+        dt = float(getattr(env.unwrapped, "dt", math.nan))
+    finally:
+        env.close()
+    info = result.final_info
+    nan = math.nan
+    lift_time = float(info.get("time_to_lift_s", nan))
+    lifted = math.isfinite(lift_time)
+    if result.terminated:
+        outcome = "lift test"
+    elif info.get("physics_diverged"):
+        outcome = "physics diverged"
+    elif info.get("knocked_away"):
+        outcome = "knocked away"
+    else:
+        outcome = "time limit"
+    return EpisodeRecord(
+        policy=job.policy,
+        env=job.env,
+        seed=job.seed,
+        object_family=str(info.get("object_family", "unknown")),
+        object_size=int(info.get("object_size", -1)),
+        is_success=bool(info.get("is_success", False)),
+        lifted=lifted,
+        angle_at_lift_deg=float(info.get("grasp_angle_at_lift_deg", nan)),
+        measured_angle_at_lift_deg=float(info.get("measured_grasp_angle_at_lift_deg", nan)),
+        time_to_lift_s=lift_time,
+        displacement_m=(
+            float(info["object_displacement_m"]) if lifted else collector.displacement()
+        ),
+        steps=result.steps,
+        outcome=outcome,
+        trace=collector.angle_trace(dt) if job.trace else None,
+    )
+
+
+def benchmark_jobs(
+    policies: Sequence[str] | Mapping[str, PolicySource],
+    envs: Sequence[str],
+    episodes: int,
+    seed: int = 0,
+    env_kwargs: Mapping[str, Any] | None = None,
+    trace_episodes: int = 0,
+) -> list[EpisodeJob]:
+    """The episodes of a benchmark, policy-major: episode k of every env uses seed ``seed + k``.
+
+    Raises ValueError for an unregistered env id or ``episodes < 1``, and
+    :class:`~reflex_envs.benchmarking.PolicySpecError` for a spec that does not resolve.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    unknown = [e for e in envs if e not in gym.registry]
+    if not envs or unknown:
+        grasp = [e for e in gym.registry if e.startswith("ReflexEnvs/Grasp")]
+        raise ValueError(f"unknown env ids {unknown}; valid: {', '.join(grasp)}")
+    sources = dict(policies) if isinstance(policies, Mapping) else {p: p for p in policies}
+    if not sources:
+        raise ValueError("no policies given")
+    for source in sources.values():
+        if isinstance(source, str):
+            resolve_policy(source)  # fail before any episode runs
+    kwargs = dict(env_kwargs or {})
+    return [
+        EpisodeJob(name, source, env_id, kwargs, seed + k, trace=k < trace_episodes)
+        for name, source in sources.items()
+        for env_id in envs
+        for k in range(episodes)
+    ]
+
+
+def run_jobs(
+    jobs: Sequence[EpisodeJob], workers: int = 1, progress: bool = False
+) -> list[EpisodeRecord]:
+    """Records of ``jobs``, in their order, run in ``workers`` processes (1: in this one)."""
+    records: list[EpisodeRecord | None] = [None] * len(jobs)
+    with tqdm(total=len(jobs), desc="episodes", unit="ep", disable=not progress) as bar:
+        if workers <= 1:
+            for i, job in enumerate(jobs):
+                records[i] = run_job(job)
+                bar.update()
+        else:
+            context = get_context("spawn")  # no fork of a process holding MuJoCo/BLAS threads
+            with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+                futures = {pool.submit(run_job, job): i for i, job in enumerate(jobs)}
+                for future in as_completed(futures):
+                    records[futures[future]] = future.result()
+                    bar.update()
+    return records
+
+
+def run_benchmark(
+    policies: Sequence[str] | Mapping[str, PolicySource],
+    envs: Sequence[str],
+    episodes: int,
+    seed: int = 0,
+    workers: int = 1,
+    env_kwargs: Mapping[str, Any] | None = None,
+    trace_episodes: int = 0,
+    progress: bool = False,
+) -> list[EpisodeRecord]:
+    """Run every policy on every env for ``episodes`` seeds; records policy-major, seed-minor.
+
+    ``policies``: specs (each its own label) or ``{label: spec or policy object}``.
+    ``env_kwargs`` go to every ``gym.make``; the first ``trace_episodes`` episodes of each
+    (policy, env) also record an :class:`AngleTrace`.
+    """
+    jobs = benchmark_jobs(policies, envs, episodes, seed, env_kwargs, trace_episodes)
+    return run_jobs(jobs, workers, progress)

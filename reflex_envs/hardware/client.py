@@ -1,0 +1,209 @@
+"""RobotClient: one connection to a RobotServer (control requests, commands, the state stream)."""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+from reflex_envs.hardware.errors import ProtocolError, RobotCommandError, RobotConnectionError
+from reflex_envs.hardware.protocol import Codec, CommandMessage, Reply, Request, StateMessage
+from reflex_envs.hardware.transport import DEFAULT_ENDPOINT, ClientSockets, Endpoints, single_frame
+
+_POLL_INTERVAL_S = 0.01
+"""Pause between status requests while waiting for a home or reset to finish [s]."""
+
+
+class RobotClient:
+    """A connection to a :class:`~reflex_envs.hardware.server.RobotServer`.
+
+    Call :meth:`hello` first: it checks the protocol version, learns the server's session and
+    makes this client the one whose commands the server applies. Every wait is bounded:
+
+    * no state, or no reply to a request, within ``timeout_s`` raises
+      :class:`RobotConnectionError` (the server died or stalled);
+    * a state or reply from another session (the server restarted) raises
+      :class:`RobotConnectionError` at once; :meth:`hello` again to adopt the new session;
+    * a refused request (e-stopped, busy, driver failure) raises :class:`RobotCommandError`;
+    * an invalid message from the server raises :class:`ProtocolError` for replies and is
+      dropped and counted in :attr:`counters` for states.
+
+    Args:
+        endpoint: ``tcp://HOST:N`` of the server (state N, commands N+1, control N+2).
+        key: The server's shared key, if it has one (str or bytes).
+        timeout_s: Longest wait for a state or a reply [s].
+        busy_timeout_s: Longest wait for a home or reset to finish [s] (liveness is still
+            checked every ``timeout_s``).
+    """
+
+    def __init__(
+        self,
+        endpoint: str = DEFAULT_ENDPOINT,
+        key: bytes | str | None = None,
+        timeout_s: float = 0.5,
+        busy_timeout_s: float = 60.0,
+    ) -> None:
+        if not (timeout_s > 0 and busy_timeout_s > 0):
+            raise ValueError("timeout_s and busy_timeout_s must be > 0")
+        self.endpoints = Endpoints.parse(endpoint)
+        self.timeout_s = float(timeout_s)
+        self.busy_timeout_s = float(busy_timeout_s)
+        self._codec = Codec(key)
+        self._sockets = ClientSockets(self.endpoints)
+        self.session: str | None = None
+        """The server session adopted by the last :meth:`hello`."""
+        self.server_info: dict[str, Any] = {}
+        """The hello reply's data: protocol, driver, rate_hz, watchdog_s, joints, limits."""
+        self.episode = 0
+        """The server's episode count, as of the last reply."""
+        self.counters: Counter[str] = Counter()
+        """States dropped as invalid (``rejected_<reason>``) and commands not sent."""
+        self._client = 0
+        self._cmd_seq = 0
+        self._request_id = 0
+
+    # ------------------------------------------------------------------ control
+    def hello(self) -> dict[str, Any]:
+        """Connect: adopt the server's session and take control. Returns :attr:`server_info`."""
+        self.session = None
+        reply = self._request("hello")
+        self.session = reply.session
+        self._client = _data(reply, "client", int)
+        self._cmd_seq = 0
+        self.server_info = reply.data
+        return reply.data
+
+    def enable(self) -> None:
+        """Accept commands (also clears an e-stop); the robot holds until the first command."""
+        self._request("enable")
+
+    def disable(self) -> None:
+        """Ignore commands and hold."""
+        self._request("disable")
+
+    def estop(self) -> None:
+        """Emergency stop; latched until :meth:`enable`."""
+        self._request("estop")
+
+    def home(self) -> None:
+        """Move to the home configuration; returns when the robot is there."""
+        self._operate("home", {})
+
+    def reset(self, seed: int | None = None) -> dict[str, Any]:
+        """Start a new episode (``seed`` is passed to the driver); returns the driver's metadata
+        when it is ready. The robot is left disabled: :meth:`enable` next."""
+        return self._operate("reset", {"seed": seed})
+
+    def status(self, clear_stats: bool = False) -> dict[str, Any]:
+        """The server's status: mode, busy, counters, latency_ms, last_error (docs/hardware.md).
+
+        ``clear_stats`` clears the server's counters and latency samples after this reply.
+        """
+        reply = self._request("status", {"clear_stats": clear_stats})
+        return {"mode": reply.mode, "episode": reply.episode, **reply.data}
+
+    def _request(self, op: str, args: dict[str, Any] | None = None) -> Reply:
+        if self.session is None and op != "hello":
+            raise RuntimeError("call hello() before other requests")
+        self._request_id += 1
+        frame = self._codec.encode(Request(self._request_id, op, args or {}))
+        parts = self._sockets.request(frame, self.timeout_s)
+        reply = self._codec.decode(single_frame(parts), Reply)
+        self._check_session(reply.session)
+        if not reply.ok:
+            raise RobotCommandError(f"{op} refused by the robot server: {reply.error}")
+        if reply.id != self._request_id:
+            raise ProtocolError("malformed", f"reply #{reply.id} to request #{self._request_id}")
+        self.episode = reply.episode
+        return reply
+
+    def _operate(self, op: str, args: dict[str, Any]) -> dict[str, Any]:
+        """Start a home or reset and poll status until it has finished."""
+        op_id = _data(self._request(op, args), "op_id", int)
+        deadline = time.monotonic() + self.busy_timeout_s
+        while True:
+            status = self._request("status")
+            if _data(status, "op_done", int) >= op_id:
+                error = status.data.get("op_error")
+                if error is not None:
+                    raise RobotCommandError(f"{op} failed on the robot server: {error}")
+                return _data(status, "op_result", dict)
+            if time.monotonic() > deadline:
+                raise RobotCommandError(f"{op} did not finish within {self.busy_timeout_s:g} s")
+            time.sleep(_POLL_INTERVAL_S)
+
+    def _check_session(self, session: str) -> None:
+        if self.session is not None and session != self.session:
+            raise RobotConnectionError(
+                f"the robot server at {self.endpoints} restarted (session {self.session} -> "
+                f"{session}); call hello() (env.reset()) to reconnect"
+            )
+
+    # ------------------------------------------------------------------ streaming
+    def send_command(
+        self, qdot: np.ndarray, state_seq: int, lift: bool = False, hold: bool = False
+    ) -> bool:
+        """Send joint velocities ``qdot`` [rad/s], (15,), answering state ``state_seq``.
+
+        Never blocks; returns False (and counts ``commands_dropped``) when no server takes it.
+        """
+        if self.session is None:
+            raise RuntimeError("call hello() before sending commands")
+        self._cmd_seq += 1
+        command = CommandMessage(
+            session=self.session,
+            client=self._client,
+            seq=self._cmd_seq,
+            state_seq=state_seq,
+            qdot=np.asarray(qdot, dtype=np.float64),
+            lift=lift,
+            hold=hold,
+        )
+        sent = self._sockets.send_command(self._codec.encode(command))
+        if not sent:
+            self.counters["commands_dropped"] += 1
+        return sent
+
+    def wait_state(self, after_seq: int = 0) -> StateMessage:
+        """The newest state with ``seq > after_seq``, waiting up to ``timeout_s`` for one.
+
+        Older queued states are skipped (their number shows as a gap in ``seq``).
+        """
+        if self.session is None:
+            raise RuntimeError("call hello() before reading states")
+        deadline = time.monotonic() + self.timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            for parts in reversed(self._sockets.state_frames(remaining)):
+                try:
+                    state = self._codec.decode(single_frame(parts), StateMessage)
+                except ProtocolError as exc:
+                    self.counters[f"rejected_{exc.reason}"] += 1
+                    continue
+                self._check_session(state.session)
+                if state.seq > after_seq:
+                    return state
+                break
+        raise RobotConnectionError(
+            f"no state from {self.endpoints} newer than #{after_seq} within {self.timeout_s:g} s: "
+            "the robot server stopped or stalled"
+        )
+
+    def close(self) -> None:
+        """Close the sockets (the server is not told; its watchdog holds the robot)."""
+        self._sockets.close()
+
+    def __enter__(self) -> RobotClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _data(reply: Reply, key: str, kind: type) -> Any:
+    """``reply.data[key]``, checked to be a ``kind``; ProtocolError otherwise."""
+    value = reply.data.get(key)
+    if not isinstance(value, kind) or isinstance(value, bool) is not (kind is bool):
+        raise ProtocolError("malformed", f"{reply.op} reply: {key!r} must be a {kind.__name__}")
+    return value

@@ -1,0 +1,125 @@
+"""The hardware scripts end to end on 127.0.0.1, and the loopback latency measurement."""
+
+from __future__ import annotations
+
+import json
+import re
+import select
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from reflex_envs.envs.grasp import GraspEnv
+from reflex_envs.hardware import RobotClient, RobotServer, SimDriver, measure_loopback_latency
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout
+    )
+
+
+def _read_line(proc: subprocess.Popen, pattern: str, timeout_s: float) -> re.Match:
+    """The first stdout line matching ``pattern`` within ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while (remaining := deadline - time.monotonic()) > 0:
+        ready, _, _ = select.select([proc.stdout], [], [], remaining)
+        if not ready:
+            break
+        line = proc.stdout.readline()
+        if not line:
+            break
+        if match := re.search(pattern, line):
+            return match
+    raise AssertionError(f"no line matching {pattern!r} within {timeout_s} s")
+
+
+@pytest.fixture(scope="module")
+def sim_server() -> Iterator[RobotServer]:
+    driver = SimDriver(tactile_noise="none")
+    with RobotServer(driver, port=0) as server:
+        yield server
+    driver.close()
+
+
+def test_sim_robot_server_serves_until_terminated(tmp_path: Path) -> None:
+    out = tmp_path / "status.json"
+    args = ["scripts/sim_robot_server.py", "--port", "0", "--duration", "60", "--json", str(out)]
+    proc = subprocess.Popen(
+        [sys.executable, *args, "--tactile-noise", "none", "--objects", "box", "--seed", "3"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        endpoint = _read_line(proc, r"tcp://127\.0\.0\.1:\d+", 60).group(0)
+        with RobotClient(endpoint, timeout_s=1.0) as client:
+            assert client.hello()["driver"] == "sim"
+            expected = GraspEnv(objects="box", tactile_noise="none")
+            expected.reset(seed=3)  # the server's --seed seeds its first episode
+            assert client.reset() == {
+                "object_family": "box",
+                "object_size": expected.setup.size_index,
+            }
+        proc.terminate()
+        proc.wait(timeout=15)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)
+    assert proc.returncode == 0, proc.stderr.read()
+    assert "counters" in json.loads(out.read_text())
+
+
+def test_sim_robot_server_refuses_a_public_host_without_key() -> None:
+    done = _run(
+        "scripts/sim_robot_server.py", "--host", "0.0.0.0", "--port", "0", "--duration", "1"
+    )
+    assert done.returncode == 2
+    assert "shared key" in done.stderr
+
+
+def test_deploy_hardware_runs_a_scripted_policy_beside_grasp_v0(
+    sim_server: RobotServer, tmp_path: Path
+) -> None:
+    out = tmp_path / "deploy.json"
+    done = _run(
+        "scripts/deploy_hardware.py",
+        "--endpoint", sim_server.endpoint,
+        "--policy", "hold-lift",
+        "--episodes", "2",
+        "--seed", "4",
+        "--compare-sim",
+        "--tactile-noise", "none",
+        "--json", str(out),
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    results = json.loads(out.read_text())
+    hardware, sim = results["hardware"]["episodes"], results["sim"]["episodes"]
+    assert [e["seed"] for e in hardware] == [4, 5] == [e["seed"] for e in sim]
+    for h, s in zip(hardware, sim, strict=True):
+        assert h["terminated"] and s["terminated"]
+        assert h["object_family"] == s["object_family"]
+        assert h["time_to_lift_s"] == pytest.approx(s["time_to_lift_s"], abs=0.05)
+    assert 0.0 <= results["agreement"] <= 1.0
+    assert results["hardware"]["summary"]["missed_share"] < 0.5
+
+
+def test_deploy_hardware_rejects_an_unknown_policy() -> None:
+    done = _run("scripts/deploy_hardware.py", "--policy", "telepathy", "--episodes", "1")
+    assert done.returncode == 2
+    assert "unknown policy" in done.stderr and "hold-lift" in done.stderr
+
+
+def test_measure_loopback_latency_reports_percentiles_and_misses() -> None:
+    result = measure_loopback_latency(seconds=1.5)
+    assert 0.0 < result["latency_p50_ms"] <= result["latency_p99_ms"] <= result["latency_max_ms"]
+    assert result["cycles"] > 100 and result["steps"] > 100
+    assert 0.0 <= result["missed_share"] <= 1.0 and 0.0 <= result["late_share"] <= 1.0
