@@ -83,6 +83,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--trace-episodes", type=int, default=3, help="episodes in Fig. 12")
     parser.add_argument("--json", type=Path, help="write the results here")
     parser.add_argument("--plots", type=Path, help="write Fig. 9, 10, 12-like figures here")
+    parser.add_argument(
+        "--balance-sizes", action="store_true",
+        help="episode k uses paper size k %% 5 only: equal episodes per object size",
+    )  # fmt: skip
     parser.add_argument("--smoke", action="store_true", help="tiny run: 1 episode, small frames")
     args = parser.parse_args(argv)
     args.policies = [p.strip() for p in args.policies.split(",") if p.strip()]
@@ -120,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     env_kwargs = {"tactile_noise": args.tactile_noise, "pregrasp_error": args.pregrasp_error}
     try:
         jobs = benchmark_jobs(args.policies, args.envs, args.episodes, args.seed, env_kwargs,
-                              args.trace_episodes)  # fmt: skip
+                              args.trace_episodes, args.balance_sizes)  # fmt: skip
     except (PolicySpecError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -133,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         settings = {
             "policies": args.policies, "envs": args.envs, "episodes": args.episodes,
+            "balance_sizes": args.balance_sizes,
             "seed": args.seed, **env_kwargs, "reflex_envs_version": reflex_envs.__version__,
         }  # fmt: skip
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -23,6 +23,9 @@ from reflex_envs.benchmarking.policy_specs import resolve_policy
 from reflex_envs.evaluation import Policy, run_episode
 from reflex_envs.geometry import grasp_angles
 
+N_PAPER_SIZES = 5
+"""Sizes per paper family (box, cylinder, ellipsoid)."""
+
 PolicySource = str | Policy
 """A policy spec (:func:`resolve_policy`) or a policy object (deep-copied for each episode)."""
 
@@ -178,8 +181,12 @@ def benchmark_jobs(
     seed: int = 0,
     env_kwargs: Mapping[str, Any] | None = None,
     trace_episodes: int = 0,
+    balance_sizes: bool = False,
 ) -> list[EpisodeJob]:
     """The episodes of a benchmark, policy-major: episode k of every env uses seed ``seed + k``.
+
+    With ``balance_sizes``, episode k draws its paper object from size ``k % 5`` only
+    (``sizes=(k % 5,)``), so every size gets the same number of episodes.
 
     Raises ValueError for an unregistered env id or ``episodes < 1``, and
     :class:`~reflex_envs.benchmarking.PolicySpecError` for a spec that does not resolve.
@@ -197,8 +204,12 @@ def benchmark_jobs(
         if isinstance(source, str):
             resolve_policy(source)  # fail before any episode runs
     kwargs = dict(env_kwargs or {})
+
+    def episode_kwargs(k: int) -> dict[str, Any]:
+        return {**kwargs, "sizes": (k % N_PAPER_SIZES,)} if balance_sizes else kwargs
+
     return [
-        EpisodeJob(name, source, env_id, kwargs, seed + k, trace=k < trace_episodes)
+        EpisodeJob(name, source, env_id, episode_kwargs(k), seed + k, trace=k < trace_episodes)
         for name, source in sources.items()
         for env_id in envs
         for k in range(episodes)
@@ -234,6 +245,7 @@ def run_benchmark(
     env_kwargs: Mapping[str, Any] | None = None,
     trace_episodes: int = 0,
     progress: bool = False,
+    balance_sizes: bool = False,
 ) -> list[EpisodeRecord]:
     """Run every policy on every env for ``episodes`` seeds; records policy-major, seed-minor.
 
@@ -241,5 +253,5 @@ def run_benchmark(
     ``env_kwargs`` go to every ``gym.make``; the first ``trace_episodes`` episodes of each
     (policy, env) also record an :class:`AngleTrace`.
     """
-    jobs = benchmark_jobs(policies, envs, episodes, seed, env_kwargs, trace_episodes)
+    jobs = benchmark_jobs(policies, envs, episodes, seed, env_kwargs, trace_episodes, balance_sizes)
     return run_jobs(jobs, workers, progress)

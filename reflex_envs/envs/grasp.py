@@ -103,7 +103,10 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     grasp angle while both touch, ``reward_success`` at a successful lift, ``reward_knocked``
     when the object is knocked away (weights in :class:`GraspTaskConfig`).
 
-    Truncation: ``max_episode_seconds``, the object knocked away (``info["knocked_away"]``), or a
+    The true angle at the lift request falls back to the last one with both fingertips truly
+    touching within ``config.lift_angle_window`` (sliding contacts flicker for single physics
+    steps). Truncation: ``max_episode_seconds`` (a lift test asked for before it runs to its
+    end), the object knocked away (``info["knocked_away"]``), or a
     physics blow-up (``info["physics_diverged"]``; the last finite observation is returned).
 
     ``info`` (privileged, for metrics only): ``object_pos``, ``object_quat``, ``true_contact``
@@ -206,6 +209,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self._object_start = self._object_pos().copy()
         ideal = ideal_reading(self.model, self.data, self.robot)
         self._true_angle = self._true_mean_angle(ideal)
+        self._last_touch = (float("nan"), -np.inf)  # last true angle with both contacts, time
         self._obs = grasp_observation(self.data, self.robot, self.sensor(ideal, 0.0))
         self._qp_status = "ok"
         return self._obs, self._info(ideal)
@@ -280,6 +284,8 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         if np.isfinite(angle) and np.isfinite(self._true_angle):
             rewards["reward_angle"] = c.reward_angle * (self._true_angle - angle)
         self._true_angle = angle
+        if np.isfinite(angle):
+            self._last_touch = (angle, float(self.data.time))
 
         terminated = truncated = False
         knocked = self._lift is None and self._object_displacement() > c.knocked_distance
@@ -291,8 +297,8 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         elif knocked:
             truncated = True
             rewards["reward_knocked"] = c.reward_knocked
-        elif self.data.time >= self.max_episode_seconds - 1e-9:
-            truncated = True
+        elif self._lift is None and self.data.time >= self.max_episode_seconds - 1e-9:
+            truncated = True  # a lift test asked for in time runs to its end
         info = self._info(ideal)
         info.update(rewards)
         info["knocked_away"] = bool(knocked)
@@ -310,11 +316,14 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
 
     # ------------------------------------------------------------------ lift test
     def _start_lift(self) -> None:
-        ideal = ideal_reading(self.model, self.data, self.robot)
         self._lift = LiftTest(self.config, self.dt)
         measured = self._measured_mean_angle(self._obs)
+        angle = self._true_angle
+        last_angle, last_time = self._last_touch
+        if not np.isfinite(angle) and self.data.time - last_time <= self.config.lift_angle_window:
+            angle = last_angle
         self._lift_metrics = {
-            "grasp_angle_at_lift_deg": float(np.rad2deg(self._true_mean_angle(ideal))),
+            "grasp_angle_at_lift_deg": float(np.rad2deg(angle)),
             "measured_grasp_angle_at_lift_deg": float(np.rad2deg(measured)),
             "time_to_lift_s": float(self.data.time),
             "object_displacement_m": self._object_displacement(),

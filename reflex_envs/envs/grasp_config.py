@@ -46,6 +46,9 @@ class GraspTaskConfig:
     """Control steps of physics after placing the robot, with zero command, before the episode."""
 
     # The lift test, identical for every policy.
+    lift_angle_window: float = 0.025
+    """[s] the true angle at the lift request falls back to the last one with both true
+    contacts within this window (sliding contacts flicker for single physics steps)."""
     squeeze_speed: float = 0.02
     """Fingertip speed toward each other during the lift test [m/s]."""
     squeeze_time: float = 0.25

@@ -1,0 +1,140 @@
+"""The mode logic of Sec. III-A: gripper closing <-> grasp adjustment -> lift, per observation.
+
+A small state machine over the sensed contacts only (probabilities, world-frame contact points
+and normals); it knows nothing of the robot or of the velocity fields. Each fingertip's contact
+is debounced (:class:`ReflexParams` ``contact_steps``, ``loss_steps``), and the latest sensed
+contact point and normal of each fingertip are retained, as eq. (3) needs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from policies.reflex.params import ReflexParams
+from reflex_envs.geometry import grasp_angles
+
+
+class Mode(str, Enum):
+    """What the controller does this step."""
+
+    CLOSING = "closing"
+    """Eq. (2) toward the fingertip centroid; eq. (3) along the retained normal once a fingertip
+    has touched (one that touches now holds its contact force)."""
+    ADJUSTING = "adjusting"
+    """All fingertips touch and the grasp is not yet stable: eq. (4) or (8), (10) and (5)."""
+    LIFTING = "lifting"
+    """The lift has been requested; it stays requested until the episode ends."""
+
+
+@dataclass(frozen=True)
+class ModeDecision:
+    """One step's mode and the contacts it acts on (world frame)."""
+
+    mode: Mode
+    touching: np.ndarray
+    """Debounced contact per fingertip, bool (m,)."""
+    touched: np.ndarray
+    """Whether each fingertip has ever touched this episode (a normal is retained), bool (m,)."""
+    points: np.ndarray
+    """Latest sensed contact point c_i per fingertip [m], (m, 3) (zeros before any)."""
+    normals: np.ndarray
+    """Latest sensed unit contact normal n_i per fingertip (into the object), (m, 3)."""
+    mean_angle: float
+    """Measured mean grasp angle 0.5 (phi_1 + phi_2) [rad] of this sample; NaN unless every
+    fingertip senses contact in it and counts as touching, and once lifting."""
+
+
+class ReflexModes:
+    """Closing, adjusting and the lift request, from one observation after another.
+
+    Closing until every fingertip touches; then adjusting (or, with ``adjust=False``, the
+    vanilla controller, the lift at once); back to closing when any contact is lost; the lift
+    once the measured mean angle stays below ``lift_angle`` for ``lift_steps`` samples with
+    every fingertip sensing contact, or once adjusting has lasted ``adjust_timeout``.
+
+    Args:
+        params: Thresholds and debouncing.
+        adjust: False for the vanilla controller (no grasp adjustment).
+        n_fingertips: m.
+    """
+
+    def __init__(self, params: ReflexParams, adjust: bool = True, n_fingertips: int = 2) -> None:
+        self.params = params
+        self.adjust = adjust
+        self.n_fingertips = n_fingertips
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the episode: closing, no contacts retained."""
+        m = self.n_fingertips
+        self.mode = Mode.CLOSING
+        self._on = [0] * m
+        self._off = [0] * m
+        self._touching = [False] * m
+        self._touched = [False] * m
+        self._points = np.zeros((m, 3))
+        self._normals = np.zeros((m, 3))
+        self._stable_steps = 0
+        self._adjust_steps = 0
+
+    def update(self, prob: np.ndarray, points: np.ndarray, normals: np.ndarray) -> ModeDecision:
+        """Advance by one sample.
+
+        Args:
+            prob: Reported contact probability per fingertip, (m,).
+            points: Sensed contact points, world frame [m], (m, 3).
+            normals: Sensed unit contact normals (into the object), world frame, (m, 3); a zero
+                normal means no contact whatever ``prob`` says.
+        """
+        p = self.params
+        if self.mode is Mode.LIFTING:  # final: nothing left to decide
+            return self._decision(math.nan)
+        # Plain Python per fingertip: for two fingertips numpy's per-call cost dominates.
+        lengths = (normals * normals).sum(axis=1).tolist()
+        probs = prob.tolist()
+        sensed = [q > p.contact_prob and n2 > 0.25 for q, n2 in zip(probs, lengths, strict=True)]
+        for i, now in enumerate(sensed):
+            if now:
+                self._on[i] += 1
+                self._off[i] = 0
+                self._points[i] = points[i]
+                self._normals[i] = normals[i]
+            else:
+                self._on[i] = 0
+                self._off[i] += 1
+            touching = self._touching[i] or self._on[i] >= p.contact_steps
+            self._touching[i] = touching and self._off[i] < p.loss_steps
+            self._touched[i] = self._touched[i] or self._touching[i]
+        mean_angle = math.nan
+        if all(sensed) and all(self._touching):
+            mean_angle = float(grasp_angles(points, normals).mean())
+        self.mode = self._next_mode(mean_angle)
+        return self._decision(mean_angle)
+
+    def _decision(self, mean_angle: float) -> ModeDecision:
+        return ModeDecision(
+            self.mode,
+            np.array(self._touching),
+            np.array(self._touched),
+            self._points.copy(),
+            self._normals.copy(),
+            mean_angle,
+        )
+
+    def _next_mode(self, mean_angle: float) -> Mode:
+        p = self.params
+        if not all(self._touching):
+            self._stable_steps = 0
+            return Mode.CLOSING
+        if not self.adjust:
+            return Mode.LIFTING
+        self._stable_steps = self._stable_steps + 1 if mean_angle < p.lift_angle else 0
+        timed_out = self._adjust_steps * p.control_period >= p.adjust_timeout - 1e-9
+        if self._stable_steps >= p.lift_steps or timed_out:
+            return Mode.LIFTING
+        self._adjust_steps += 1
+        return Mode.ADJUSTING

@@ -1,0 +1,299 @@
+"""The paper's reflex controller as a policy for the Grasp envs, acting on the observation alone.
+
+Per observation: the mode (:class:`~policies.reflex.modes.ReflexModes`), the desired fingertip
+twists of that mode (:func:`closing_twists`, :func:`adjusting_twists`), joint velocities from
+the joint-space QP of eq. (6) (:class:`~reflex_envs.control.FingertipController`), and the
+action ``clip(qdot / v_max, -1, 1)`` with ``a[15] = +1`` once the lift is requested.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from policies.reflex.fields import (
+    cfgd_velocity,
+    closing_velocity,
+    contact_offset_angle,
+    normal_closing_velocity,
+    orientation_velocity,
+    pgd_velocity,
+    with_normal_push,
+)
+from policies.reflex.modes import Mode, ModeDecision, ReflexModes
+from policies.reflex.params import ReflexParams
+from reflex_envs.control import FingertipController
+from reflex_envs.geometry.vec3 import cross, dot, norm
+from reflex_envs.sim.scene import build_controller_model
+
+Field = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
+
+METHODS: dict[str, Field | None] = {"cfgd": cfgd_velocity, "pgd": pgd_velocity, "vanilla": None}
+"""Adjustment field per method: eq. (8), eq. (4), or none (closing, then the lift at once)."""
+
+OBSERVATION_KEYS = (
+    "qpos",
+    "fingertip_pos",
+    "fingertip_quat",
+    "tactile_prob",
+    "tactile_point",
+    "tactile_force",
+    "contact_point",
+    "contact_normal",
+)
+"""The observation entries the policy reads (proprioception and the tactile reading)."""
+
+
+def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices (m, 3, 3) from unit quaternions (m, 4), wxyz."""
+    quat = np.ascontiguousarray(quat, dtype=float)
+    rot = np.empty((len(quat), 9))
+    for q, r in zip(quat, rot, strict=True):
+        mujoco.mju_quat2Mat(r, q)
+    return rot.reshape(-1, 3, 3)
+
+
+def normal_force(force: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Sensed normal force [N] per fingertip, positive when pressed; 0 without a contact point.
+
+    Args:
+        force: Force on each fingertip, fingertip frame [N], (m, 3).
+        point: Contact point on each sphere, fingertip frame [m], (m, 3).
+    """
+    length = norm(point)
+    inward = -dot(force, point)
+    return np.divide(inward, length, out=np.zeros_like(inward), where=length > 0)
+
+
+def rolling_velocity(
+    tangential: np.ndarray, normals: np.ndarray, fingertip_rot: np.ndarray, radius: float
+) -> np.ndarray:
+    """Angular velocities [rad/s, world] that roll the fingertips along their sliding motion.
+
+    A sphere of radius r whose centre moves at v (tangential) rolls without slip on a still
+    surface of normal n at omega = (v x n) / r. Only what the hand can do without sweeping the
+    arm is kept: each finger's own rotation about its flexion axis (fingertip frame y), and one
+    rotation of the whole hand about the mean finger axis (fingertip frame x) shared by both.
+
+    Args:
+        tangential: Fingertip velocities in the contact tangent planes [m/s], (m, 3).
+        normals: Unit contact normals (into the object), (m, 3).
+        fingertip_rot: Orientations R_i (fingertip -> world), (m, 3, 3).
+        radius: Fingertip sphere radius r [m].
+    """
+    roll = cross(tangential, normals) / radius
+    flexion = fingertip_rot[:, :, 1]
+    finger_axis = fingertip_rot[:, :, 0].sum(axis=0)
+    finger_axis /= np.sqrt(finger_axis @ finger_axis)
+    own = dot(roll, flexion)[:, None] * flexion
+    return own + (roll @ finger_axis).mean() * finger_axis
+
+
+def holding_speed(force: np.ndarray, params: ReflexParams) -> np.ndarray:
+    """Speed [m/s] along n_i, inward positive, that regulates each contact's normal force to
+    ``squeeze_force``: ``clip(squeeze_gain (squeeze_force - F_i), +-squeeze_speed_max)``."""
+    p = params
+    limit = p.squeeze_speed_max
+    gain, target = p.squeeze_gain, p.squeeze_force
+    return np.array([max(-limit, min(limit, gain * (target - f))) for f in force.tolist()])
+
+
+def closing_twists(
+    decision: ModeDecision, fingertip_pos: np.ndarray, force: np.ndarray, params: ReflexParams
+) -> np.ndarray:
+    """Fingertip linear velocities [m/s, world] (m, 3) of gripper closing.
+
+    A fingertip that has never touched follows eq. (2) toward the centroid at
+    ``closing_speed``; one that has touched closes along its retained normal, eq. (3), at
+    ``reclosing_speed``; one that touches now holds ``squeeze_force`` along its normal.
+
+    Args:
+        decision: This step's contacts (touching, touched, retained normals).
+        fingertip_pos: Sphere centres x_i [m], (m, 3).
+        force: Sensed normal force per fingertip [N], (m,).
+        params: Speeds.
+    """
+    linear = closing_velocity(fingertip_pos, params.closing_speed)
+    normals = decision.normals
+    if decision.touched.any():
+        reclose = normal_closing_velocity(normals, params.reclosing_speed)
+        linear = np.where(decision.touched[:, None], reclose, linear)
+    if decision.touching.any():
+        hold = holding_speed(force, params)[:, None] * normals
+        linear = np.where(decision.touching[:, None], hold, linear)
+    return linear
+
+
+def adjusting_twists(
+    decision: ModeDecision,
+    fingertip_pos: np.ndarray,
+    fingertip_rot: np.ndarray,
+    force: np.ndarray,
+    reference_local: np.ndarray,
+    radius: float,
+    field: Field,
+    params: ReflexParams,
+) -> tuple[np.ndarray, np.ndarray | None, tuple[float, ...]]:
+    """Desired fingertip twists of grasp adjustment (world frame) and the QP's angular weights.
+
+    Linear: ``field`` (eq. 4 or 8) on the retained contacts, capped at ``adjust_speed_max``,
+    plus :func:`holding_speed` and eq. (10) along n_i. Angular: ``rolling`` x
+    :func:`rolling_velocity`, replaced by eq. (5) where theta_i > delta (alpha_i = 1). Angular
+    residuals are weighted alpha_i r^2 (r the fingertip radius), so that the angular term counts
+    in surface speed [m/s] like the linear one.
+
+    Args:
+        decision: This step's retained contacts c_i, n_i.
+        fingertip_pos: Sphere centres x_i [m], (m, 3).
+        fingertip_rot: Orientations R_i (fingertip -> world), (m, 3, 3).
+        force: Sensed normal force per fingertip [N], (m,).
+        reference_local: x_{i,r} - x_i in each fingertip frame [m], (m, 3).
+        radius: Fingertip sphere radius r [m].
+        field: The adjustment field, ``(points, normals, V_a) -> velocities``.
+        params: Speeds and thresholds.
+
+    Returns:
+        Linear velocities [m/s] (m, 3), angular velocities [rad/s] (m, 3) or None, and the QP
+        weights of the angular terms [(m/s)^2 per (rad/s)^2].
+    """
+    p = params
+    points, normals = decision.points, decision.normals
+    tangential = field(points, normals, p.adjust_speed)
+    peak = float(norm(tangential).max())
+    if peak > p.adjust_speed_max:
+        tangential *= p.adjust_speed_max / peak
+    hold = holding_speed(force, p)[:, None] * normals
+    linear = with_normal_push(tangential + hold, normals, p.normal_speed)
+
+    theta = contact_offset_angle(fingertip_pos, fingertip_rot, points, reference_local)
+    rotate = (theta > p.valid_angle).tolist()
+    rolling_alpha = p.rolling_weight if p.rolling > 0.0 else 0.0
+    alpha = [1.0 if r else rolling_alpha for r in rotate]
+    if not any(alpha):
+        return linear, None, (0.0,) * len(alpha)
+    if p.rolling > 0.0:  # the field is tangent already (eq. 4 and 8 project it)
+        angular = p.rolling * rolling_velocity(tangential, normals, fingertip_rot, radius)
+    else:
+        angular = np.zeros_like(linear)
+    if any(rotate):
+        eq5 = orientation_velocity(
+            fingertip_pos, fingertip_rot, points, reference_local, p.rotation_speed
+        )
+        angular[rotate] = eq5[rotate]
+    return linear, angular, tuple(a * radius * radius for a in alpha)
+
+
+class ReflexPolicy:
+    """Lee et al.'s reflex grasp controller with SB3's ``predict`` interface.
+
+    It reads only the observation entries in :data:`OBSERVATION_KEYS` (what a robot with
+    fingertip tactile sensors reports), so the same object drives the simulated and the hardware
+    Grasp envs. It keeps each env's mode and retained contacts between calls: call
+    :meth:`reset`, or pass ``episode_start``, when a new episode begins.
+
+    Args:
+        method: ``"cfgd"`` (eq. 8), ``"pgd"`` (eq. 4) or ``"vanilla"`` (closing only; the lift is
+            requested as soon as every fingertip touches).
+        params: Speeds, thresholds and debouncing; None for the defaults.
+        controller: The eq. (6) QP; None builds one on the shipped robot model with the params'
+            horizon, safety margin and damping (a given controller keeps its own).
+    """
+
+    def __init__(
+        self,
+        method: str = "cfgd",
+        params: ReflexParams | None = None,
+        controller: FingertipController | None = None,
+    ) -> None:
+        if method not in METHODS:
+            raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+        if params is not None and not isinstance(params, ReflexParams):
+            raise ValueError(f"params must be a ReflexParams or None, got {type(params).__name__}")
+        self.method = method
+        self.params = params or ReflexParams()
+        if controller is None:
+            controller = FingertipController(
+                build_controller_model(),
+                horizon=self.params.horizon,
+                min_distance=self.params.min_distance,
+                damping=self.params.damping,
+            )
+        self.controller = controller
+        self._field = METHODS[method]
+        robot = controller.robot
+        self._v_max = robot.v_max
+        self._reference = robot.reference_local
+        self._radius = robot.fingertip_radius
+        self._n_joints = len(robot.v_max)
+        self._modes: list[ReflexModes] = []
+        self.last_decisions: list[ModeDecision | None] = []
+        """Each env's mode decision of the latest call (for inspection and logging)."""
+
+    def reset(self) -> None:
+        """Start a new episode in every env: closing, nothing retained."""
+        for modes in self._modes:
+            modes.reset()
+
+    def predict(
+        self,
+        observation: Mapping[str, np.ndarray],
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Action (16,) float32 for one observation, or (n, 16) for a batch (leading axis).
+
+        ``episode_start`` (bool, one per env) resets that env's mode first; ``state`` is passed
+        through unchanged (the policy keeps its own); ``deterministic`` has no effect.
+        """
+        missing = [k for k in OBSERVATION_KEYS if k not in observation]
+        if missing:
+            raise ValueError(f"observation lacks {missing}; ReflexPolicy needs {OBSERVATION_KEYS}")
+        obs = {k: np.asarray(observation[k], dtype=float) for k in OBSERVATION_KEYS}
+        batched = obs["qpos"].ndim == 2
+        if obs["qpos"].shape[-1] != self._n_joints or obs["qpos"].ndim not in (1, 2):
+            raise ValueError(f"qpos must have shape ({self._n_joints},) or (n, {self._n_joints})")
+        n = len(obs["qpos"]) if batched else 1
+        while len(self._modes) < n:
+            self._modes.append(ReflexModes(self.params, adjust=self._field is not None))
+            self.last_decisions.append(None)
+        if episode_start is not None:
+            for k, start in enumerate(np.asarray(episode_start, dtype=bool).reshape(-1)[:n]):
+                if start:
+                    self._modes[k].reset()
+        if not batched:
+            return self._act(obs, 0), state
+        return np.stack([self._act({k: v[i] for k, v in obs.items()}, i) for i in range(n)]), state
+
+    def _act(self, obs: dict[str, np.ndarray], env: int) -> np.ndarray:
+        decision = self._modes[env].update(
+            obs["tactile_prob"], obs["contact_point"], obs["contact_normal"]
+        )
+        self.last_decisions[env] = decision
+        action = np.zeros(self._n_joints + 1, dtype=np.float32)
+        if decision.mode is Mode.LIFTING:
+            action[-1] = 1.0
+            return action
+        pos = obs["fingertip_pos"]
+        force = normal_force(obs["tactile_force"], obs["tactile_point"])
+        if decision.mode is Mode.ADJUSTING:
+            linear, angular, weights = adjusting_twists(
+                decision,
+                pos,
+                quat_to_rotation(obs["fingertip_quat"]),
+                force,
+                self._reference,
+                self._radius,
+                self._field,
+                self.params,
+            )
+        else:
+            linear = closing_twists(decision, pos, force, self.params)
+            angular, weights = None, (0.0,) * len(pos)
+        result = self.controller.track(obs["qpos"], linear, angular, weights)
+        action[:-1] = np.clip(result.qdot / self._v_max, -1.0, 1.0)
+        action[-1] = -1.0
+        return action
