@@ -22,7 +22,7 @@ import mink
 import numpy as np
 
 import reflex_envs  # noqa: F401  (registers the environments)
-from policies import AntipodalPolicy
+from policies import AntipodalPolicy, ReflexPolicy
 from policies.reflex.fields import cfgd_velocity
 from reflex_envs.control import DEFAULT_COLLISION_PAIRS, FingertipController
 from reflex_envs.envs.grasp import HOME_ARM
@@ -36,6 +36,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--calls", type=int, default=20_000, help="calls per function timing")
     parser.add_argument("--grasp-steps", type=int, default=3000, help="Grasp-v0 steps per rate")
     parser.add_argument("--resets", type=int, default=30, help="Grasp-v0 resets timed")
+    parser.add_argument("--policy-steps", type=int, default=2000, help="ReflexPolicy calls timed")
+    parser.add_argument(
+        "--hardware-seconds", type=float, default=60.0,
+        help="loopback run of the hardware protocol at 200 Hz [s]; 0 skips it",
+    )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the figures here")
     return parser.parse_args(argv)
@@ -123,6 +128,33 @@ def grasp_reset_times_s(env: gym.Env, resets: int, seed: int) -> dict[str, float
     return {"median_s": float(np.median(times)), "max_s": float(np.max(times))}
 
 
+def reflex_predict_times_us(steps: int, seed: int) -> dict[str, float]:
+    """ReflexPolicy("cfgd").predict [us] (estimation, mode logic, fields, QP) on real episodes.
+
+    The env runs the "paper" sensor on the paper objects; only predict is timed, every call of a
+    closing or adjusting step (lift-phase calls, which skip the QP, are left out).
+    """
+    env = gym.make("ReflexEnvs/Grasp-v0")
+    policy = ReflexPolicy("cfgd")
+    times: list[float] = []
+    episode = 0
+    while len(times) < steps:
+        obs, _ = env.reset(seed=seed + episode)
+        policy.reset()
+        episode += 1
+        done = False
+        while not done and len(times) < steps:
+            t0 = time.perf_counter_ns()
+            action, _ = policy.predict(obs)
+            elapsed = time.perf_counter_ns() - t0
+            if action[15] <= 0:
+                times.append(elapsed)
+            obs, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+    arr = np.array(times) / 1e3
+    return {"median_us": float(np.median(arr)), "p99_us": float(np.percentile(arr, 99))}
+
+
 def main(argv: list[str] | None = None) -> dict[str, object]:
     args = parse_args(argv)
     results: dict[str, object] = {
@@ -200,6 +232,24 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     speedup = qp["mink_solve_ik"]["median_us"] / qp["reflex_qp"]["median_us"]
     results["qp_speedup_over_mink"] = speedup
     rows.append(("mink.solve_ik / ReflexQP", f"{speedup:.1f}x"))
+
+    pred = reflex_predict_times_us(args.policy_steps, args.seed)
+    results["reflex_policy_predict_us"] = pred
+    rows.append(("ReflexPolicy('cfgd').predict [us]",
+                 f"median {pred['median_us']:.0f}, p99 {pred['p99_us']:.0f}"))  # fmt: skip
+
+    if args.hardware_seconds > 0:
+        from reflex_envs.hardware.latency import measure_loopback_latency
+
+        lat = measure_loopback_latency(args.hardware_seconds)
+        results["hardware_loopback"] = lat
+        rows.append(
+            (
+                f"Hardware loopback state->command [ms] ({args.hardware_seconds:.0f} s)",
+                f"p50 {lat['latency_p50_ms']:.2f}, p99 {lat['latency_p99_ms']:.2f}",
+            )
+        )
+        rows.append(("Hardware loopback missed cycles", f"{100 * lat['missed_share']:.2f} %"))
 
     if "pusher_v5_steps_per_s" in results:
         ratio = results["grasp_random_steps_per_s"] / results["pusher_v5_steps_per_s"]

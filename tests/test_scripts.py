@@ -73,6 +73,10 @@ def test_bench_speed_smoke(tmp_path: Path) -> None:
         "50",
         "--resets",
         "2",
+        "--policy-steps",
+        "20",
+        "--hardware-seconds",
+        "2",
         "--json",
         str(out),
     )
@@ -82,3 +86,5 @@ def test_bench_speed_smoke(tmp_path: Path) -> None:
     assert figures["cfgd_field_us"]["median_us"] > 0
     assert figures["grasp_no_lift_steps_per_s"] > 0
     assert figures["qp_step_us"]["reflex_qp"]["median_us"] > 0
+    assert figures["reflex_policy_predict_us"]["median_us"] > 0
+    assert figures["hardware_loopback"]["latency_p50_ms"] > 0
