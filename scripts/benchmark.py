@@ -45,6 +45,7 @@ from reflex_envs.benchmarking import (  # noqa: E402
     EpisodeRecord,
     PolicySpecError,
     benchmark_jobs,
+    episode_env_kwargs,
     format_table,
     results_json,
     run_jobs,
@@ -114,7 +115,13 @@ def write_plots(records: list[EpisodeRecord], args: argparse.Namespace, env_kwar
     policy = FRAME_POLICY if FRAME_POLICY in args.policies else args.policies[0]
     size = (160, 120) if args.smoke else (320, 240)
     episodes = representative_episodes([r for r in records if r.policy == policy])
-    strips = [capture_key_frames(r.env, policy, r.seed, env_kwargs, *size) for r in episodes]
+    strips = [
+        capture_key_frames(
+            r.env, policy, r.seed,
+            episode_env_kwargs(env_kwargs, r.seed - args.seed, args.balance_sizes), *size,
+        )  # fmt: skip
+        for r in episodes
+    ]
     plot_key_frames(strips, args.plots / FIG10, f"{policy}: one episode per object family")
     print(f"figures in {args.plots}: {FIG9}, {FIG12}, {FIG10}")
 

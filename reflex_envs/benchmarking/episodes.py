@@ -174,6 +174,13 @@ def run_job(job: EpisodeJob) -> EpisodeRecord:
     )
 
 
+def episode_env_kwargs(
+    env_kwargs: Mapping[str, Any], k: int, balance_sizes: bool
+) -> dict[str, Any]:
+    """The ``gym.make`` kwargs of a benchmark's episode k (``sizes=(k % 5,)`` when balanced)."""
+    return {**env_kwargs, "sizes": (k % N_PAPER_SIZES,)} if balance_sizes else dict(env_kwargs)
+
+
 def benchmark_jobs(
     policies: Sequence[str] | Mapping[str, PolicySource],
     envs: Sequence[str],
@@ -204,12 +211,11 @@ def benchmark_jobs(
         if isinstance(source, str):
             resolve_policy(source)  # fail before any episode runs
     kwargs = dict(env_kwargs or {})
-
-    def episode_kwargs(k: int) -> dict[str, Any]:
-        return {**kwargs, "sizes": (k % N_PAPER_SIZES,)} if balance_sizes else kwargs
-
     return [
-        EpisodeJob(name, source, env_id, episode_kwargs(k), seed + k, trace=k < trace_episodes)
+        EpisodeJob(
+            name, source, env_id, episode_env_kwargs(kwargs, k, balance_sizes), seed + k,
+            trace=k < trace_episodes,
+        )  # fmt: skip
         for name, source in sources.items()
         for env_id in envs
         for k in range(episodes)
