@@ -322,7 +322,7 @@ def test_tensorboard_flag_needs_the_package() -> None:
 def test_shipped_models_load_by_name_and_run() -> None:
     names = learned.available()
     envs = {learned.model_info(name)["env_id"] for name in names}
-    assert "ReflexEnvs/Antipodal-v0" in envs  # the Grasp-v0 baseline is still training
+    assert {"ReflexEnvs/Antipodal-v0", "ReflexEnvs/Grasp-v0"} <= envs
     for name in names:
         info = learned.model_info(name)
         assert (learned.MODELS_DIR / f"{name}.zip").stat().st_size < 2_000_000
