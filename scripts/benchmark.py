@@ -11,8 +11,11 @@ request count as failures and are left out of the angle and time medians ("-": u
 null).
 
 Policies (``--policies``, comma-separated specs): vanilla, pgd, cfgd (the paper's reflex
-controller), PATH.zip or ALGO:PATH.zip (Stable-Baselines3), MODULE:ATTR (a policy object or a
-callable returning one), or a model name of ``policies.learned``.
+controller), close25, close10 (the scripted pinch closer, ``policies.PinchClosePolicy``, lifting
+below 25 or 10 deg), PATH.zip or ALGO:PATH.zip (Stable-Baselines3; with the PATH.json of
+scripts/train_rl.py, its wrappers), MODULE:ATTR (a policy object or a callable returning one),
+or a model name of ``policies.learned``. After the table, the episodes' outcomes: lift test
+(held or dropped), time limit without a lift request, knocked away, physics diverged.
 
 ``--plots DIR`` writes
     fig9_angle_at_lift.png     true mean angle at lift per object family, one box per policy
@@ -46,6 +49,7 @@ from reflex_envs.benchmarking import (  # noqa: E402
     PolicySpecError,
     benchmark_jobs,
     episode_env_kwargs,
+    format_outcomes,
     format_table,
     results_json,
     run_jobs,
@@ -139,6 +143,8 @@ def main(argv: list[str] | None = None) -> int:
     records = run_jobs(jobs, args.workers, progress=True)
     wall = time.perf_counter() - start
     print(format_table(summarize(records, by_family=True)))
+    print("\nHow the episodes ended (held / dropped: the lift test ran)\n")
+    print(format_outcomes(records))
     print(f"\n{len(records)} episodes in {wall:.0f} s ({args.workers} worker(s)); angle and time "
           "medians over episodes with a lift request; '-': undefined")  # fmt: skip
     if args.json:

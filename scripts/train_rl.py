@@ -146,7 +146,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     e.add_argument("--eval-freq", type=int, default=20_000, help="env steps between evals")
     e.add_argument("--eval-episodes", type=int, default=20)
     e.add_argument("--checkpoint-freq", type=int, default=100_000, help="env steps")
-    e.add_argument("--final-episodes", type=int, default=100, help="raw-env episodes at the end")
+    e.add_argument("--final-episodes", type=int, default=100,
+                   help="raw-env episodes at the end (0: none)")  # fmt: skip
     e.add_argument("--final-seed", type=int, default=10_000, help="seed of the first of them")
     e.add_argument("--baselines", default="", help="comma-separated policy specs to compare")
     e.add_argument("--evaluate", metavar="MODEL", help="no training: evaluate a model name "
@@ -163,8 +164,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         args.timesteps, args.n_steps, args.batch_size = 256, 64, 64
         args.learning_starts, args.eval_freq, args.eval_episodes = 64, 128, 2
         args.checkpoint_freq, args.final_episodes, args.n_envs = 128, 2, min(args.n_envs, 2)
-    if min(args.n_envs, args.timesteps, args.eval_episodes, args.final_episodes) < 1:
-        p.error("--n-envs, --timesteps, --eval-episodes and --final-episodes must be >= 1")
+    if min(args.n_envs, args.timesteps, args.eval_episodes) < 1 or args.final_episodes < 0:
+        p.error("--n-envs, --timesteps, --eval-episodes must be >= 1, --final-episodes >= 0")
     if not args.evaluate:
         args.env = args.env or DEFAULT_ENV
         args.env_kwargs = args.env_kwargs or {}
@@ -344,12 +345,24 @@ def evaluate(
     }
 
 
+def format_results(results: dict[str, dict[str, Any]]) -> str:
+    """The final evaluation as a text table, one row per policy."""
+    lines = [f"{'policy':>12} | success | median steps (successes) | mean return"]
+    for name, r in results.items():
+        med = "-" if r["median_steps_success"] is None else f"{r['median_steps_success']:.0f}"
+        lines.append(
+            f"{name:>12} | {100 * r['success_rate']:6.1f}% | {med:>24} | {r['mean_return']:.3f}"
+        )
+    return "\n".join(lines)
+
+
 def plot_curve(run: dict[str, Any], path: Path) -> None:
     """Success rate and mean return against training steps, side by side."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     curve = run["eval_curve"]
     t = [row["timesteps"] for row in curve]
@@ -363,6 +376,7 @@ def plot_curve(run: dict[str, Any], path: Path) -> None:
     ax_r.set(xlabel="training steps", ylabel="mean return (raw env)")
     for ax in (ax_s, ax_r):
         ax.grid(alpha=0.3)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1e3:g}k"))
     fig.suptitle(f"{run['algo'].upper()} on {run['env_id']}", fontsize=10)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -392,17 +406,14 @@ def main(argv: list[str] | None = None) -> int:
               f"model in {out / 'model.zip'}")  # fmt: skip
     env_id = args.env or policy.info["env_id"]
     env_kwargs = policy.info["env_kwargs"] if args.env_kwargs is None else args.env_kwargs
-    seeds = list(range(args.final_seed, args.final_seed + args.final_episodes))
-    results = {"learned": evaluate(policy, env_id, env_kwargs, seeds, "learned", args.progress)}
-    for spec in args.baselines:
-        results[spec] = evaluate(
-            baseline(env_id, spec), env_id, env_kwargs, seeds, spec, args.progress
-        )
-    run["final"] = results
-    print(f"{'policy':>12} | success | median steps (successes) | mean return")
-    for name, r in results.items():
-        med = "-" if r["median_steps_success"] is None else f"{r['median_steps_success']:.0f}"
-        print(f"{name:>12} | {100 * r['success_rate']:6.1f}% | {med:>24} | {r['mean_return']:.3f}")
+    if args.final_episodes:
+        seeds = list(range(args.final_seed, args.final_seed + args.final_episodes))
+        policies = {"learned": policy} | {s: baseline(env_id, s) for s in args.baselines}
+        run["final"] = {
+            name: evaluate(p, env_id, env_kwargs, seeds, name, args.progress)
+            for name, p in policies.items()
+        }
+        print(format_results(run["final"]))
     if not args.evaluate:
         learned.save(policy.model, out / "model.zip", run)
     if args.json:

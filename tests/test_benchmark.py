@@ -17,6 +17,7 @@ from reflex_envs.benchmarking import (
     ALL_FAMILIES,
     EpisodeRecord,
     PolicySpecError,
+    format_outcomes,
     format_table,
     iqr,
     median,
@@ -128,6 +129,22 @@ def test_format_table_has_a_row_per_policy_and_family() -> None:
     rows = table.splitlines()[3:]
     assert [r.split()[1] for r in rows] == ["box", "cylinder", ALL_FAMILIES]
     assert "100%" in rows[0] and "10.0" in rows[0]
+
+
+def test_format_outcomes_splits_lift_tests_into_held_and_dropped() -> None:
+    nan = math.nan
+    records = [
+        _record(),
+        _record(success=False),
+        _record(success=False, angle=nan, time_s=nan),  # time limit
+        _record(policy="q"),
+    ]
+    table = format_outcomes(records).splitlines()
+    assert table[0] == "ReflexEnvs/Grasp-v0"
+    assert table[1].split() == ["policy", "episodes", "held", "dropped", "time", "limit",
+                                "knocked", "away", "physics", "diverged"]  # fmt: skip
+    assert table[3].split() == ["p", "3", "1", "1", "1", "0", "0"]
+    assert table[4].split() == ["q", "1", "1", "0", "0", "0", "0"]
 
 
 # ------------------------------------------------------------------ policy specs

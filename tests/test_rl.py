@@ -17,7 +17,7 @@ from stable_baselines3.common.env_checker import check_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import reflex_envs  # noqa: F401  (registers the environments)
-from policies import learned
+from policies import LearnedPolicy, PinchClosePolicy, learned
 from reflex_envs.control import SOLVED
 from reflex_envs.envs.wrappers import (
     AutoLift,
@@ -312,6 +312,20 @@ def test_saved_model_reloads_with_the_same_actions_single_and_batched(tmp_path: 
         np.testing.assert_allclose(action, reloaded.predict(obs)[0], atol=1e-6)
 
 
+def test_benchmark_loads_a_train_rl_model_file_with_its_wrappers(tmp_path: Path) -> None:
+    from reflex_envs.benchmarking import resolve_policy
+
+    train_rl = _train_rl()
+    grasp = ["--env", "ReflexEnvs/Grasp-v0", *TINY["ReflexEnvs/Grasp-v0"]]
+    trained, _ = train_rl.train(train_rl.parse_args(["--smoke", "--no-progress", *grasp]), tmp_path)
+    policy = resolve_policy(str(tmp_path / "model.zip"))
+    assert isinstance(policy, LearnedPolicy)
+    obs, _ = gym.make("ReflexEnvs/Grasp-v0").reset(seed=3)
+    action, _ = policy.predict(obs)
+    assert action.shape == (16,)
+    np.testing.assert_array_equal(action, trained.predict(obs)[0])
+
+
 def test_tensorboard_flag_needs_the_package() -> None:
     if importlib.util.find_spec("tensorboard") is not None:
         pytest.skip("tensorboard is installed")
@@ -346,3 +360,23 @@ def test_benchmark_resolves_shipped_models_by_name() -> None:
 
     for name in learned.available():
         assert isinstance(resolve_policy(name), learned.LearnedPolicy)
+
+
+def test_pinch_closer_closes_the_hand_and_lifts_on_the_criterion() -> None:
+    from reflex_envs.benchmarking import resolve_policy
+
+    policy = resolve_policy("close25")
+    assert isinstance(policy, PinchClosePolicy)
+    assert policy.lift_map.max_angle_deg == 25.0
+    env = gym.make("ReflexEnvs/Grasp-v0")
+    obs, _ = env.reset(seed=1)
+    gap0 = np.linalg.norm(np.subtract(*obs["fingertip_pos"]))
+    for _ in range(20):
+        action, _ = policy.predict(obs)
+        assert action.shape == (16,) and action[15] == -1.0  # no contact yet: no lift
+        obs, *_ = env.step(action)
+    assert np.linalg.norm(np.subtract(*obs["fingertip_pos"])) < gap0 - 0.006  # 0.1 s at 2x5 cm/s
+    touching = dict(obs, tactile_prob=np.ones(2, np.float32))
+    touching["contact_point"] = np.array([[0.0, -0.02, 0.0], [0.0, 0.02, 0.0]])
+    touching["contact_normal"] = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])  # antipodal
+    assert policy.predict(touching)[0][15] == 1.0

@@ -5,6 +5,7 @@ The figures (:mod:`reflex_envs.benchmarking.figures`) and rendered frames and vi
 """
 
 from reflex_envs.benchmarking.episodes import (
+    OUTCOMES,
     AngleTrace,
     EpisodeJob,
     EpisodeRecord,
@@ -26,6 +27,7 @@ from reflex_envs.benchmarking.policy_specs import (
 from reflex_envs.benchmarking.summary import (
     ALL_FAMILIES,
     Summary,
+    format_outcomes,
     format_table,
     iqr,
     median,
@@ -35,6 +37,7 @@ from reflex_envs.benchmarking.summary import (
 
 __all__ = [
     "ALL_FAMILIES",
+    "OUTCOMES",
     "POLICY_REGISTRY",
     "AngleTrace",
     "EpisodeJob",
@@ -44,6 +47,7 @@ __all__ = [
     "Summary",
     "benchmark_jobs",
     "episode_env_kwargs",
+    "format_outcomes",
     "format_table",
     "iqr",
     "make_policy",

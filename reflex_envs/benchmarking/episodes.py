@@ -26,6 +26,10 @@ from reflex_envs.geometry import grasp_angles
 N_PAPER_SIZES = 5
 """Sizes per paper family (box, cylinder, ellipsoid)."""
 
+OUTCOMES = ("lift test", "time limit", "knocked away", "physics diverged")
+"""How an episode ends: the lift test ran (success or drop), the time ran out without a lift
+request, the object left the workspace, or the simulation diverged."""
+
 PolicySource = str | Policy
 """A policy spec (:func:`resolve_policy`) or a policy object (deep-copied for each episode)."""
 
@@ -65,7 +69,7 @@ class EpisodeRecord:
     """Object displacement before the lift [m]: at the request, or at the end without one."""
     steps: int
     outcome: str
-    """"lift test", "time limit", "knocked away" or "physics diverged"."""
+    """One of :data:`OUTCOMES`."""
     trace: AngleTrace | None = field(default=None, compare=False)
 
     def metrics(self) -> dict[str, Any]:
@@ -147,13 +151,13 @@ def run_job(job: EpisodeJob) -> EpisodeRecord:
     lift_time = float(info.get("time_to_lift_s", nan))
     lifted = math.isfinite(lift_time)
     if result.terminated:
-        outcome = "lift test"
+        outcome = OUTCOMES[0]
     elif info.get("physics_diverged"):
-        outcome = "physics diverged"
+        outcome = OUTCOMES[3]
     elif info.get("knocked_away"):
-        outcome = "knocked away"
+        outcome = OUTCOMES[2]
     else:
-        outcome = "time limit"
+        outcome = OUTCOMES[1]
     return EpisodeRecord(
         policy=job.policy,
         env=job.env,

@@ -2,10 +2,12 @@
 
 A spec is one of
 
-* a registered name: "vanilla", "pgd", "cfgd" (``policies.ReflexPolicy(method)``), or one added
-  with :func:`register_policy`;
-* a Stable-Baselines3 model file, ``PATH.zip`` (each SB3 algorithm tried in turn) or
-  ``ALGO:PATH.zip`` (``ppo``, ``sac``, ...);
+* a registered name: "vanilla", "pgd", "cfgd" (``policies.ReflexPolicy(method)``), "close25",
+  "close10" (``policies.PinchClosePolicy``), or one added with :func:`register_policy`;
+* a Stable-Baselines3 model file, ``PATH.zip``: with its ``PATH.json`` (as
+  ``scripts/train_rl.py`` writes them) loaded by ``policies.learned.load_file``, so the training
+  wrappers and observation normalisation apply; without it a bare SB3 model on the raw env
+  (each SB3 algorithm tried in turn), or ``ALGO:PATH.zip`` (``ppo``, ``sac``, ...);
 * ``MODULE:ATTR``: an importable policy object, or a callable returning one (a class, say);
 * a shipped model name from ``policies.learned.available()``, once that module exists.
 
@@ -40,10 +42,15 @@ class PolicyEntry:
 
 
 POLICY_REGISTRY: dict[str, PolicyEntry] = {
-    method: PolicyEntry("policies:ReflexPolicy", {"method": method})
-    for method in ("vanilla", "pgd", "cfgd")
+    **{
+        method: PolicyEntry("policies:ReflexPolicy", {"method": method})
+        for method in ("vanilla", "pgd", "cfgd")
+    },
+    "close25": PolicyEntry("policies:PinchClosePolicy", {"lift_angle_deg": 25.0}),
+    "close10": PolicyEntry("policies:PinchClosePolicy", {"lift_angle_deg": 10.0}),
 }
-"""Registered names; the paper's three methods first."""
+"""Registered names: the paper's three methods, then the scripted pinch closer
+(``policies.PinchClosePolicy``) lifting at a measured angle below 25 or 10 deg."""
 
 
 def register_policy(name: str, entry_point: str, **kwargs: Any) -> None:
@@ -107,6 +114,8 @@ def _load_sb3(spec: str) -> Policy:
                               f"{', '.join(SB3_ALGORITHMS)}")  # fmt: skip
     if not Path(path).is_file():
         raise PolicySpecError(f"policy {spec!r}: no such file {path!r}")
+    if Path(path).with_suffix(".json").is_file():
+        return importlib.import_module("policies.learned").load_file(path)
     try:
         sb3 = importlib.import_module("stable_baselines3")
     except ImportError as exc:

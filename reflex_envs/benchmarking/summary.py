@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from reflex_envs.benchmarking.episodes import EpisodeRecord
+from reflex_envs.benchmarking.episodes import OUTCOMES, EpisodeRecord
 from reflex_envs.sim.objects import FAMILIES
 
 ALL_FAMILIES = "all"
@@ -141,6 +141,25 @@ def format_table(summaries: Sequence[Summary]) -> str:
     blocks = []
     for env in dict.fromkeys(s.env for s in summaries):
         rows = [_cells(s) for s in summaries if s.env == env]
+        widths = [max(map(len, column)) for column in zip(header, *rows, strict=True)]
+        lines = [env, *(_join(row, widths) for row in (header, ["-" * w for w in widths], *rows))]
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
+def format_outcomes(records: Sequence[EpisodeRecord]) -> str:
+    """How the episodes ended, per env and policy: the lift test held or dropped the object, or
+    the episode ended without one (time limit, knocked away, physics diverged)."""
+    header = ["policy", "episodes", "held", "dropped", *OUTCOMES[1:]]
+    blocks = []
+    for env in dict.fromkeys(r.env for r in records):
+        rows = []
+        for policy in dict.fromkeys(r.policy for r in records if r.env == env):
+            group = [r for r in records if r.env == env and r.policy == policy]
+            tested = [r for r in group if r.outcome == OUTCOMES[0]]
+            held = sum(r.is_success for r in tested)
+            ended = [sum(r.outcome == o for r in group) for o in OUTCOMES[1:]]
+            rows.append([policy, *map(str, (len(group), held, len(tested) - held, *ended))])
         widths = [max(map(len, column)) for column in zip(header, *rows, strict=True)]
         lines = [env, *(_join(row, widths) for row in (header, ["-" * w for w in widths], *rows))]
         blocks.append("\n".join(lines))

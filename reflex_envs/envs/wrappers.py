@@ -4,8 +4,9 @@ The envs stay unchanged, so every policy is scored on the same task; a learning 
 different action space through these wrappers:
 
 * :class:`FingertipVelocityAction` (Grasp envs): the agent commands both fingertips' linear
-  velocities in the world frame, mapped to joint velocities by the same eq. (6) QP the reflex
-  controller and the lift test use (:class:`~reflex_envs.control.FingertipController`).
+  velocities (world axes, or each fingertip's closing / lateral / up axes), mapped to joint
+  velocities by the same eq. (6) QP the reflex controller and the lift test use
+  (:class:`~reflex_envs.control.FingertipController`).
 * :class:`AutoLift` (Grasp envs): the lift test is requested by the measured criterion (both
   fingertips sense contact and their mean grasp angle is small) instead of by the agent.
 * :class:`FastForwardLift` (Grasp envs, training only): the scripted lift test, which ignores
