@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import pickle
 import time
 from collections.abc import Iterator
@@ -67,20 +68,32 @@ def test_observations_are_grasp_v0_observations(env: HardwareGraspEnv) -> None:
     sim = GraspEnv(tactile_noise="paper")
     expected = [sim.reset(seed=5)[0]] + [sim.step(a)[0] for a in actions]
     sim.close()
-    # The in-process server shares this interpreter: step without other work, compare after.
-    observed = [env.reset(seed=5)]
-    observed += [env.step(a) for a in actions]
-    assert observed[0][1]["object_family"] == sim.setup.obj.family
-    compared = 0
-    for (obs, *rest), want in zip(observed, expected, strict=True):
-        info = rest[-1]
-        if info.get("late_cycles_total") or info.get("missed_cycles_total"):
-            break  # a late command makes the real-time episode differ from then on
-        for key in want:
-            np.testing.assert_allclose(obs[key], want[key], atol=1e-5, err_msg=key)
-        compared += 1
-    assert compared >= 2
-    assert all(r[1] == 0.0 and not (r[2] or r[3]) for r in observed[1:])
+    # The in-process server shares this interpreter: step without other work (no garbage
+    # collection either), compare after. A late command (the machine was busy) makes the
+    # real-time episode differ from then on, so a few tries are allowed for a clean prefix.
+    best = 0
+    for _ in range(5):
+        gc.collect()
+        gc.disable()
+        try:
+            observed = [env.reset(seed=5)]
+            observed += [env.step(a) for a in actions]
+        finally:
+            gc.enable()
+        assert observed[0][1]["object_family"] == sim.setup.obj.family
+        assert all(r[1] == 0.0 and not (r[2] or r[3]) for r in observed[1:])
+        compared = 0
+        for (obs, *rest), want in zip(observed, expected, strict=True):
+            info = rest[-1]
+            if info.get("late_cycles_total") or info.get("missed_cycles_total"):
+                break
+            for key in want:
+                np.testing.assert_allclose(obs[key], want[key], atol=1e-5, err_msg=key)
+            compared += 1
+        best = max(best, compared)
+        if best >= 3:
+            break
+    assert best >= 3
 
 
 def test_reset_and_step_pass_gymnasiums_checks(env: HardwareGraspEnv) -> None:
