@@ -61,6 +61,19 @@ def test_check_env(env_id: str) -> None:
     _check_quietly(gym.make(env_id))
 
 
+def test_check_env_hardware_id_against_the_sim_server() -> None:
+    from reflex_envs.hardware import RobotServer, SimDriver
+
+    driver = SimDriver(tactile_noise="paper")
+    with RobotServer(driver, port=0) as server:
+        env = gym.make("ReflexEnvs/GraspHardware-v0", endpoint=server.endpoint)
+        try:
+            _check_quietly(env)
+        finally:
+            env.close()
+    driver.close()
+
+
 def test_check_env_wrapped_grasp() -> None:
     env = AutoLift(FingertipVelocityAction(FastForwardLift(gym.make("ReflexEnvs/Grasp-v0"))))
     assert env.action_space.shape == (6,)
