@@ -5,9 +5,10 @@
     python scripts/deploy_hardware.py --endpoint tcp://127.0.0.1:5555 --policy cfgd \\
         --episodes 20 --compare-sim --json results/deploy_hardware.json
 
---policy is a ReflexPolicy method (cfgd, pgd, vanilla), a policy class exported by `policies`
-(built with no arguments), "hold-lift" (scripted: hold still, then ask for the lift; checks the
-deployment path without a grasping policy), or MODULE:ATTR of a class or factory.
+--policy is any policy spec of scripts/benchmark.py (a ReflexPolicy method cfgd, pgd, vanilla;
+the scripted closer close25, close10; a shipped learned model such as ppo_grasp; PATH.zip;
+MODULE:ATTR of a policy, class or factory), or "hold-lift" (scripted: hold still, then ask for
+the lift; checks the deployment path without a grasping policy).
 --compare-sim runs the same policy on the same seeds in-process on ReflexEnvs/Grasp-v0 (give
 it the server's --tactile-noise and --objects): the deployment check compares success rates and
 per-episode agreement. Episode i uses seed --seed + i on both.
@@ -16,7 +17,6 @@ per-episode agreement. Episode i uses seed --seed + i on both.
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import math
 import sys
@@ -28,6 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 import reflex_envs  # noqa: F401  (registers the environments)
+from reflex_envs.benchmarking import PolicySpecError, resolve_policy
 from reflex_envs.evaluation import Policy, run_episode
 from reflex_envs.hardware import HardwareGraspEnv, RobotCommandError, RobotConnectionError
 from reflex_envs.hardware.transport import DEFAULT_ENDPOINT
@@ -62,30 +63,14 @@ class HoldThenLift:
 
 
 def make_policy(name: str) -> Policy:
-    """The policy called ``name`` (see the module docstring); ValueError lists the choices."""
+    """The policy called ``name``: "hold-lift" or a benchmark policy spec; ValueError lists
+    the choices."""
     if name == "hold-lift":
         return HoldThenLift()
-    if ":" in name:
-        module, _, attr = name.partition(":")
-        return getattr(importlib.import_module(module), attr)()
-    import policies
-
-    methods: tuple[str, ...] = ()
-    if hasattr(policies, "ReflexPolicy"):
-        from policies.reflex.policy import METHODS
-
-        methods = tuple(METHODS)
-        if name in methods:
-            return policies.ReflexPolicy(method=name)
-    exported = [
-        n
-        for n in getattr(policies, "__all__", ())
-        if n != "Policy" and hasattr(getattr(policies, n), "predict")
-    ]
-    if name in exported:
-        return getattr(policies, name)()
-    valid = ", ".join([*methods, *exported, "hold-lift", "MODULE:ATTR"])
-    raise ValueError(f"unknown policy {name!r}; valid: {valid}")
+    try:
+        return resolve_policy(name)
+    except PolicySpecError as exc:
+        raise ValueError(f"{exc} (or hold-lift, the scripted deployment check)") from exc
 
 
 def _plain(value: Any) -> Any:

@@ -123,3 +123,26 @@ def test_measure_loopback_latency_reports_percentiles_and_misses() -> None:
     assert 0.0 < result["latency_p50_ms"] <= result["latency_p99_ms"] <= result["latency_max_ms"]
     assert result["cycles"] > 100 and result["steps"] > 100
     assert 0.0 <= result["missed_share"] <= 1.0 and 0.0 <= result["late_share"] <= 1.0
+
+
+def test_deploy_hardware_runs_a_shipped_learned_policy(
+    sim_server: RobotServer, tmp_path: Path
+) -> None:
+    out = tmp_path / "deploy.json"
+    done = _run(
+        "scripts/deploy_hardware.py",
+        "--endpoint", sim_server.endpoint,
+        "--policy", "ppo_grasp",
+        "--episodes", "1",
+        "--seed", "10001",
+        "--compare-sim",
+        "--tactile-noise", "none",
+        "--json", str(out),
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    results = json.loads(out.read_text())
+    (hardware,), (sim,) = results["hardware"]["episodes"], results["sim"]["episodes"]
+    assert results["policy"] == "ppo_grasp"
+    assert hardware["object_family"] == sim["object_family"] == "cylinder"
+    assert hardware["terminated"] and sim["terminated"]  # both reached the lift test
+    assert hardware["steps"] > 100
