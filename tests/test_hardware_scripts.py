@@ -86,22 +86,26 @@ def test_sim_robot_server_refuses_a_public_host_without_key() -> None:
     assert "shared key" in done.stderr
 
 
-def test_deploy_hardware_runs_a_scripted_policy_beside_grasp_v0(
-    sim_server: RobotServer, tmp_path: Path
-) -> None:
-    out = tmp_path / "deploy.json"
+def _deploy(server: RobotServer, policy: str, episodes: int, seed: int, out: Path) -> dict:
+    """deploy_hardware.py against ``server`` (noise-free) beside Grasp-v0; its JSON."""
     done = _run(
         "scripts/deploy_hardware.py",
-        "--endpoint", sim_server.endpoint,
-        "--policy", "hold-lift",
-        "--episodes", "2",
-        "--seed", "4",
+        "--endpoint", server.endpoint,
+        "--policy", policy,
+        "--episodes", str(episodes),
+        "--seed", str(seed),
         "--compare-sim",
         "--tactile-noise", "none",
         "--json", str(out),
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
-    results = json.loads(out.read_text())
+    return json.loads(out.read_text())
+
+
+def test_deploy_hardware_runs_a_scripted_policy_beside_grasp_v0(
+    sim_server: RobotServer, tmp_path: Path
+) -> None:
+    results = _deploy(sim_server, "hold-lift", episodes=2, seed=4, out=tmp_path / "deploy.json")
     hardware, sim = results["hardware"]["episodes"], results["sim"]["episodes"]
     assert [e["seed"] for e in hardware] == [4, 5] == [e["seed"] for e in sim]
     for h, s in zip(hardware, sim, strict=True):
@@ -128,19 +132,7 @@ def test_measure_loopback_latency_reports_percentiles_and_misses() -> None:
 def test_deploy_hardware_runs_a_shipped_learned_policy(
     sim_server: RobotServer, tmp_path: Path
 ) -> None:
-    out = tmp_path / "deploy.json"
-    done = _run(
-        "scripts/deploy_hardware.py",
-        "--endpoint", sim_server.endpoint,
-        "--policy", "ppo_grasp",
-        "--episodes", "1",
-        "--seed", "10001",
-        "--compare-sim",
-        "--tactile-noise", "none",
-        "--json", str(out),
-    )  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    results = json.loads(out.read_text())
+    results = _deploy(sim_server, "ppo_grasp", episodes=1, seed=10001, out=tmp_path / "d.json")
     (hardware,), (sim,) = results["hardware"]["episodes"], results["sim"]["episodes"]
     assert results["policy"] == "ppo_grasp"
     assert hardware["object_family"] == sim["object_family"] == "cylinder"
