@@ -56,6 +56,7 @@ from reflex_envs.benchmarking import (  # noqa: E402
     summarize,
     valid_specs,
 )
+from reflex_envs.cli import docstring_parser  # noqa: E402
 from reflex_envs.sensors import PRESETS  # noqa: E402
 
 DEFAULT_POLICIES = "vanilla,pgd,cfgd"
@@ -65,15 +66,8 @@ FRAME_POLICY = "cfgd"
 """The policy of Fig. 10 when it is benchmarked (else the first one)."""
 
 
-class _HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """The docstring's layout kept, every option's default shown."""
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0], formatter_class=_HelpFormatter,
-        epilog="\n\n".join(__doc__.split("\n\n")[1:]),
-    )  # fmt: skip
+    parser = docstring_parser(__doc__)
     parser.add_argument(
         "--policies", default=DEFAULT_POLICIES, help=f"comma-separated: {', '.join(valid_specs())}"
     )

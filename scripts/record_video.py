@@ -26,18 +26,12 @@ import gymnasium as gym  # noqa: E402
 import reflex_envs  # noqa: E402, F401  (registers the environments)
 from reflex_envs.benchmarking import PolicySpecError, resolve_policy, valid_specs  # noqa: E402
 from reflex_envs.benchmarking.frames import VIDEO_FORMATS, record_frames, write_video  # noqa: E402
+from reflex_envs.cli import docstring_parser  # noqa: E402
 from reflex_envs.sensors import PRESETS  # noqa: E402
 
 
-class _HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """The docstring's layout kept, every option's default shown."""
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0], formatter_class=_HelpFormatter,
-        epilog="\n\n".join(__doc__.split("\n\n")[1:]),
-    )  # fmt: skip
+    parser = docstring_parser(__doc__)
     parser.add_argument("--policy", default="cfgd", help=f"one of: {', '.join(valid_specs())}")
     parser.add_argument("--env", default="ReflexEnvs/Grasp-v0", help="env id")
     parser.add_argument("--seed", type=int, default=0, help="episode seed")

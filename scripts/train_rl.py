@@ -62,6 +62,7 @@ from tqdm import tqdm  # noqa: E402
 
 import reflex_envs  # noqa: E402, F401  (registers the environments)
 from policies import learned  # noqa: E402
+from reflex_envs.cli import docstring_parser  # noqa: E402
 from reflex_envs.envs.wrappers import FRAMES, WrapperSpec, action_maps, wrap  # noqa: E402
 from reflex_envs.evaluation import Policy, run_episode  # noqa: E402
 
@@ -70,15 +71,8 @@ DEFAULT_NET = {"ppo": "64,64", "sac": "128,128"}
 DEFAULT_ENV = "ReflexEnvs/Antipodal-v0"
 
 
-class _HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """The docstring's layout kept, every option's default shown."""
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0], formatter_class=_HelpFormatter,
-        epilog="\n\n".join(__doc__.split("\n\n")[1:]),
-    )  # fmt: skip
+    p = docstring_parser(__doc__)
     p.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
     p.add_argument("--env", help=f"any registered env id (default {DEFAULT_ENV}, or the model's "
                    "with --evaluate)")  # fmt: skip

@@ -138,13 +138,10 @@ _COLUMNS = (
 def format_table(summaries: Sequence[Summary]) -> str:
     """Plain-text tables of ``summaries``, one per env (undefined numbers as "-")."""
     header = [name for name, _ in _COLUMNS]
-    blocks = []
-    for env in dict.fromkeys(s.env for s in summaries):
-        rows = [_cells(s) for s in summaries if s.env == env]
-        widths = [max(map(len, column)) for column in zip(header, *rows, strict=True)]
-        lines = [env, *(_join(row, widths) for row in (header, ["-" * w for w in widths], *rows))]
-        blocks.append("\n".join(lines))
-    return "\n\n".join(blocks)
+    return "\n\n".join(
+        _block(env, header, [_cells(s) for s in summaries if s.env == env])
+        for env in dict.fromkeys(s.env for s in summaries)
+    )
 
 
 def format_outcomes(records: Sequence[EpisodeRecord]) -> str:
@@ -160,10 +157,15 @@ def format_outcomes(records: Sequence[EpisodeRecord]) -> str:
             held = sum(r.is_success for r in tested)
             ended = [sum(r.outcome == o for r in group) for o in OUTCOMES[1:]]
             rows.append([policy, *map(str, (len(group), held, len(tested) - held, *ended))])
-        widths = [max(map(len, column)) for column in zip(header, *rows, strict=True)]
-        lines = [env, *(_join(row, widths) for row in (header, ["-" * w for w in widths], *rows))]
-        blocks.append("\n".join(lines))
+        blocks.append(_block(env, header, rows))
     return "\n\n".join(blocks)
+
+
+def _block(title: str, header: list[str], rows: list[list[str]]) -> str:
+    """A titled plain-text table: right-aligned columns, a dashed rule under the header."""
+    widths = [max(map(len, column)) for column in zip(header, *rows, strict=True)]
+    rule = ["-" * w for w in widths]
+    return "\n".join([title, *(_join(row, widths) for row in (header, rule, *rows))])
 
 
 def _cells(s: Summary) -> list[str]:
