@@ -21,6 +21,7 @@ from reflex_envs.benchmarking import (
     format_table,
     iqr,
     median,
+    policy_specs,
     register_policy,
     resolve_policy,
     results_json,
@@ -28,7 +29,6 @@ from reflex_envs.benchmarking import (
     summarize,
 )
 from reflex_envs.benchmarking import frames as frames_module
-from reflex_envs.benchmarking.policy_specs import POLICY_REGISTRY
 
 ROOT = Path(__file__).resolve().parents[1]
 HERE = Path(__file__).resolve().parent
@@ -149,7 +149,7 @@ def test_format_outcomes_splits_lift_tests_into_held_and_dropped() -> None:
 
 # ------------------------------------------------------------------ policy specs
 def test_unknown_spec_lists_the_valid_ones() -> None:
-    with pytest.raises(PolicySpecError, match="valid: vanilla, pgd, cfgd.*PATH.zip"):
+    with pytest.raises(PolicySpecError, match="valid: .*cfgd.*pgd.*vanilla.*PATH.zip"):
         resolve_policy("not-a-policy")
 
 
@@ -170,9 +170,11 @@ def test_bad_specs_raise_domain_errors(spec: str, message: str) -> None:
 def test_module_attr_spec_and_registered_plugin_resolve(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.syspath_prepend(str(HERE))
     assert isinstance(resolve_policy(SCRIPTED), CurlPolicy)
-    monkeypatch.setitem(POLICY_REGISTRY, "curl", POLICY_REGISTRY["vanilla"])
+    monkeypatch.setattr(policy_specs, "POLICY_REGISTRY", {})
     register_policy("curl", SCRIPTED)
     assert isinstance(resolve_policy("curl"), CurlPolicy)
+    register_policy("cfgd", SCRIPTED)  # shadows the entry point in this process
+    assert isinstance(resolve_policy("cfgd"), CurlPolicy)
     with pytest.raises(ValueError, match="module:attr"):
         register_policy("curl", "no-colon")
 

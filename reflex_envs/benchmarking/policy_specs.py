@@ -2,28 +2,38 @@
 
 A spec is one of
 
-* a registered name: "vanilla", "pgd", "cfgd" (``policies.ReflexPolicy(method)``), "close25",
-  "close10" (``policies.PinchClosePolicy``), or one added with :func:`register_policy`;
+* a registered name: a factory ``() -> Policy`` that an installed package declares in the
+  entry-point group ``reflex_envs.policies`` (``reflex-envs`` declares the paper's methods
+  "vanilla", "pgd", "cfgd", the scripted pinch closers "close25", "close10" and its shipped
+  learned models), or one added in this process with :func:`register_policy`;
 * a Stable-Baselines3 model file, ``PATH.zip``: with its ``PATH.json`` (as
-  ``scripts/train_rl.py`` writes them) loaded by ``policies.learned.load_file``, so the training
-  wrappers and observation normalisation apply; without it a bare SB3 model on the raw env
-  (each SB3 algorithm tried in turn), or ``ALGO:PATH.zip`` (``ppo``, ``sac``, ...);
-* ``MODULE:ATTR``: an importable policy object, or a callable returning one (a class, say);
-* a shipped model name from ``policies.learned.available()``, once that module exists.
+  :mod:`reflex_envs.training` writes them) loaded by :func:`reflex_envs.learned.load_file`, so
+  the training wrappers and observation normalisation apply; without it a bare SB3 model on the
+  raw env (each SB3 algorithm tried in turn), or ``ALGO:PATH.zip`` (``ppo``, ``sac``, ...);
+* ``MODULE:ATTR``: an importable policy object, or a callable returning one (a class, say).
 
-Names are resolved through import strings, like Gymnasium's entry points, so ``reflex_envs``
-never imports ``policies`` unless asked to, and worker processes resolve specs themselves.
+A package registers its own policy in its pyproject.toml::
+
+    [project.entry-points."reflex_envs.policies"]
+    my_policy = "my_package.module:make_policy"
+
+Names are found through the installed packages' metadata and imported only when resolved, so
+``reflex_envs`` depends on no policy package, and worker processes resolve specs themselves.
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
 from dataclasses import dataclass, field
+from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
 from reflex_envs.evaluation import Policy
+from reflex_envs.learned import load_file
+
+ENTRY_POINT_GROUP = "reflex_envs.policies"
+"""The entry-point group of named policies (each a factory ``() -> Policy``)."""
 
 SB3_ALGORITHMS = ("ppo", "sac", "td3", "a2c", "ddpg", "dqn")
 """SB3 algorithms tried, in this order, on a bare ``PATH.zip``."""
@@ -35,36 +45,37 @@ class PolicySpecError(ValueError):
 
 @dataclass(frozen=True)
 class PolicyEntry:
-    """A registered policy: ``entry_point`` ("module:attr") called with ``kwargs``."""
+    """A named policy: ``entry_point`` ("module:attr") called with ``kwargs``."""
 
     entry_point: str
     kwargs: dict[str, Any] = field(default_factory=dict)
 
 
-POLICY_REGISTRY: dict[str, PolicyEntry] = {
-    **{
-        method: PolicyEntry("policies:ReflexPolicy", {"method": method})
-        for method in ("vanilla", "pgd", "cfgd")
-    },
-    "close25": PolicyEntry("policies:PinchClosePolicy", {"lift_angle_deg": 25.0}),
-    "close10": PolicyEntry("policies:PinchClosePolicy", {"lift_angle_deg": 10.0}),
-}
-"""Registered names: the paper's three methods, then the scripted pinch closer
-(``policies.PinchClosePolicy``) lifting at a measured angle below 25 or 10 deg."""
+POLICY_REGISTRY: dict[str, PolicyEntry] = {}
+"""Names registered in this process (:func:`register_policy`); they shadow entry points."""
 
 
 def register_policy(name: str, entry_point: str, **kwargs: Any) -> None:
-    """Register ``name`` for the policy ``entry_point(**kwargs)`` ("module:attr")."""
+    """Register ``name`` in this process for the policy ``entry_point(**kwargs)``
+    ("module:attr"); installed packages use the entry-point group instead."""
     if ":" not in entry_point:
         raise ValueError(f"entry_point must read 'module:attr', got {entry_point!r}")
     POLICY_REGISTRY[name] = PolicyEntry(entry_point, dict(kwargs))
 
 
+def named_policies() -> dict[str, PolicyEntry]:
+    """Every registered name: the installed packages' entry points by name (the first package
+    found wins a name declared twice), then :data:`POLICY_REGISTRY`."""
+    named: dict[str, PolicyEntry] = {}
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda ep: ep.name):
+        named.setdefault(ep.name, PolicyEntry(ep.value))
+    return named | POLICY_REGISTRY
+
+
 def valid_specs() -> list[str]:
     """Every spec form that resolves, for error messages and ``--help``."""
     return [
-        *POLICY_REGISTRY,
-        *_learned_names(),
+        *named_policies(),
         "PATH.zip",
         f"{{{','.join(SB3_ALGORITHMS)}}}:PATH.zip",
         "MODULE:ATTR",
@@ -73,27 +84,29 @@ def valid_specs() -> list[str]:
 
 def resolve_policy(spec: str) -> Policy:
     """The policy object ``spec`` names (see the module docstring); PolicySpecError if none."""
-    if spec in POLICY_REGISTRY:
-        entry = POLICY_REGISTRY[spec]
+    named = named_policies()
+    if spec in named:
+        entry = named[spec]
         return _instantiate(_import(entry.entry_point, spec), entry.kwargs, spec)
     if spec.endswith(".zip"):
         return _load_sb3(spec)
     if ":" in spec:
         return _instantiate(_import(spec, spec), {}, spec)
-    if spec in _learned_names():
-        return importlib.import_module("policies.learned").load(spec)
     raise PolicySpecError(f"unknown policy {spec!r}; valid: {', '.join(valid_specs())}")
 
 
 def _import(entry_point: str, spec: str) -> Any:
     module_name, _, attr = entry_point.partition(":")
     try:
-        return getattr(importlib.import_module(module_name), attr)
+        target: Any = importlib.import_module(module_name.strip())
+        for part in attr.strip().split("."):
+            target = getattr(target, part)
     except (ImportError, AttributeError) as exc:
         raise PolicySpecError(
             f"policy {spec!r}: cannot import {entry_point!r} ({exc}); valid: "
             f"{', '.join(valid_specs())}"
         ) from exc
+    return target
 
 
 def _instantiate(target: Any, kwargs: dict[str, Any], spec: str) -> Policy:
@@ -115,7 +128,7 @@ def _load_sb3(spec: str) -> Policy:
     if not Path(path).is_file():
         raise PolicySpecError(f"policy {spec!r}: no such file {path!r}")
     if Path(path).with_suffix(".json").is_file():
-        return importlib.import_module("policies.learned").load_file(path)
+        return load_file(path)
     try:
         sb3 = importlib.import_module("stable_baselines3")
     except ImportError as exc:
@@ -127,13 +140,3 @@ def _load_sb3(spec: str) -> Policy:
         except Exception as exc:  # each algorithm rejects the others' files in its own way
             errors.append(f"{name}: {type(exc).__name__}: {exc}")
     raise PolicySpecError(f"policy {spec!r}: no SB3 algorithm loads it ({'; '.join(errors)})")
-
-
-def _learned_names() -> list[str]:
-    """Model names ``policies.learned`` ships, or none while that module does not exist."""
-    try:
-        learned = importlib.import_module("policies.learned")
-    except ImportError:
-        return []
-    available: Callable[[], list[str]] = learned.available
-    return list(available())
