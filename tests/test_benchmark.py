@@ -29,6 +29,7 @@ from reflex_envs.benchmarking import (
     summarize,
 )
 from reflex_envs.benchmarking import frames as frames_module
+from reflex_envs.envs.grasp_interface import N_JOINTS, encode_action, in_contact
 
 ROOT = Path(__file__).resolve().parents[1]
 HERE = Path(__file__).resolve().parent
@@ -55,12 +56,11 @@ class CurlPolicy:
         """Stateless; here for the Policy contract."""
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        action = np.zeros(16, dtype=np.float32)
-        if np.all(observation["tactile_prob"] > 0.5):
-            action[15] = 1.0
-        else:
-            action[[8, 9, 12, 13]] = 0.15
-        return action, state
+        if np.all(in_contact(observation["tactile_prob"])):
+            return encode_action(np.zeros(N_JOINTS), lift=True), state
+        fractions = np.zeros(N_JOINTS)
+        fractions[[8, 9, 12, 13]] = 0.15
+        return encode_action(fractions, lift=False), state
 
 
 def _record(policy="p", family="box", success=True, angle=10.0, time_s=1.0, disp=0.01):
@@ -263,7 +263,8 @@ def test_benchmark_script_smoke(tmp_path: Path) -> None:
 
 def test_benchmark_script_rejects_unknown_policy() -> None:
     done = _run_script("scripts/benchmark.py", "--smoke", "--policies", "nope")
-    assert done.returncode == 2 and "valid: vanilla, pgd, cfgd" in done.stderr
+    assert done.returncode == 2 and "valid: " in done.stderr
+    assert {"vanilla", "pgd", "cfgd", "close25"} <= set(done.stderr.split("valid: ")[1].split(", "))
 
 
 def test_record_video_script_smoke(tmp_path: Path) -> None:

@@ -11,6 +11,16 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import reflex_envs  # noqa: F401
+from reflex_envs.envs.grasp_interface import (
+    CONTACT_THRESHOLD,
+    EPISODE_METRIC_KEYS,
+    LIFT_INDEX,
+    N_JOINTS,
+    decode_action,
+    encode_action,
+    grasp_action_space,
+    measured_mean_angle,
+)
 from reflex_envs.registration import ENV_SPECS
 from reflex_envs.sim.robot import JOINTS
 
@@ -20,10 +30,9 @@ FLEX = [JOINTS.index(f"finger{f}_{j}") for f in (1, 2) for j in ("mcp", "pip")]
 
 def close_fingers(speed: float = 0.15, lift: bool = False) -> np.ndarray:
     """A joint-space action that curls both fingers (MCP and PIP) at ``speed`` of their limit."""
-    a = np.zeros(16, np.float32)
-    a[FLEX] = speed
-    a[15] = 1.0 if lift else -1.0
-    return a
+    fractions = np.zeros(N_JOINTS)
+    fractions[FLEX] = speed
+    return encode_action(fractions, lift)
 
 
 @pytest.mark.parametrize("env_id", GRASP_IDS)
@@ -113,16 +122,8 @@ def test_lift_reports_the_episode_metrics() -> None:
     while not (terminated or truncated):
         *_, terminated, truncated, info = env.step(close_fingers(lift=True))
     assert terminated
-    for key in (
-        "is_success",
-        "grasp_angle_at_lift_deg",
-        "measured_grasp_angle_at_lift_deg",
-        "time_to_lift_s",
-        "object_displacement_m",
-        "object_family",
-        "object_size",
-    ):
-        assert key in info, key
+    for key in EPISODE_METRIC_KEYS:
+        assert key in info or key == "physics_diverged", key
     assert info["object_family"] == "box"
     assert info["time_to_lift_s"] == 0.0  # asked for at the very first step
 
@@ -234,3 +235,21 @@ def test_record_video_wrapper_writes_an_mp4(tmp_path) -> None:
     env.close()
     (video,) = tmp_path.glob("*.mp4")
     assert video.stat().st_size > 1000
+
+
+def test_action_encoding_round_trips_and_the_measured_angle_needs_both_contacts() -> None:
+    fractions = np.linspace(-1.0, 1.0, N_JOINTS)
+    for lift in (True, False):
+        action = encode_action(fractions, lift)
+        assert action.dtype == np.float32 and grasp_action_space().contains(action)
+        decoded, lifted = decode_action(action)
+        np.testing.assert_array_equal(decoded, fractions.astype(np.float32))
+        assert lifted is lift and action[LIFT_INDEX] == (1.0 if lift else -1.0)
+    obs = {
+        "tactile_prob": np.array([0.9, CONTACT_THRESHOLD], np.float32),
+        "contact_point": np.array([[0.0, -0.02, 0.0], [0.0, 0.02, 0.0]], np.float32),
+        "contact_normal": np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]], np.float32),
+    }
+    assert np.isnan(measured_mean_angle(obs))  # at the threshold is not above it
+    obs["tactile_prob"][1] = 0.6
+    assert measured_mean_angle(obs) == pytest.approx(0.0, abs=1e-9)  # antipodal

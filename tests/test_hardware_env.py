@@ -17,6 +17,7 @@ from gymnasium.utils.passive_env_checker import (
 
 import reflex_envs  # noqa: F401
 from reflex_envs.envs.grasp import GraspEnv
+from reflex_envs.envs.grasp_interface import N_JOINTS, encode_action
 from reflex_envs.hardware import (
     HardwareGraspEnv,
     KinematicDriver,
@@ -112,8 +113,7 @@ def test_lift_request_is_forwarded_and_the_drivers_metrics_returned(
     env: HardwareGraspEnv,
 ) -> None:
     env.reset(seed=2)
-    action = np.zeros(16, np.float32)
-    action[15] = 1.0
+    action = encode_action(np.zeros(N_JOINTS), lift=True)
     for steps in range(1, 2000):
         _, _, terminated, truncated, info = env.step(action)
         assert info["lifting"] or steps == 1

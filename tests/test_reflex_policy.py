@@ -14,6 +14,7 @@ from policies import ReflexParams, ReflexPolicy
 from policies.reflex.fields import cfgd_velocity, pgd_velocity, tangent_projection
 from policies.reflex.modes import Mode
 from policies.reflex.policy import OBSERVATION_KEYS, adjusting_twists, quat_to_rotation
+from reflex_envs.envs.grasp_interface import LIFT_INDEX
 from reflex_envs.evaluation import run_episode
 from reflex_envs.geometry import grasp_angles
 
@@ -108,7 +109,7 @@ def test_policy_acts_on_the_observation_alone_and_outputs_valid_actions(shared_c
         assert not (terminated or truncated)
     env.close()
     assert any(d.mode is Mode.ADJUSTING for d in policy.last_decisions if d is not None) or any(
-        a[15] > 0 for a in actions
+        a[LIFT_INDEX] > 0 for a in actions
     )
     # A fresh policy fed deep copies of the same observation history acts identically.
     replay = make_policy("cfgd", shared_controller)
@@ -141,7 +142,7 @@ def test_no_contact_closes_each_fingertip_toward_the_centroid(shared_controller,
     policy = make_policy("cfgd", shared_controller)
     obs = touch(base_obs, (False, False))
     action = step_n(policy, obs, 1)
-    assert policy.last_decisions[0].mode is Mode.CLOSING and action[15] < 0
+    assert policy.last_decisions[0].mode is Mode.CLOSING and action[LIFT_INDEX] < 0
     x = obs["fingertip_pos"].astype(float)
     v = fingertip_velocity(policy, obs, action)
     for i in range(2):
@@ -213,26 +214,26 @@ def test_small_angle_requests_the_lift_and_keeps_requesting(shared_controller, b
     p = policy.params
     # Touching from the contact_steps-th sample on, stable for lift_steps samples from then.
     actions = [policy.predict(stable)[0] for _ in range(p.contact_steps + p.lift_steps - 2)]
-    assert all(a[15] < 0 for a in actions)
-    assert step_n(policy, stable, 1)[15] == 1.0
+    assert all(a[LIFT_INDEX] < 0 for a in actions)
+    assert step_n(policy, stable, 1)[LIFT_INDEX] == 1.0
     released = step_n(policy, touch(base_obs, (False, False)), 5)
-    assert released[15] == 1.0 and policy.last_decisions[0].mode is Mode.LIFTING
+    assert released[LIFT_INDEX] == 1.0 and policy.last_decisions[0].mode is Mode.LIFTING
 
 
 def test_vanilla_lifts_at_the_first_double_contact(shared_controller, base_obs) -> None:
     policy = make_policy("vanilla", shared_controller)
     wide = touch(base_obs, (True, True), tilt_deg=40.0)
-    assert policy.predict(wide)[0][15] < 0
-    assert policy.predict(wide)[0][15] == 1.0
+    assert policy.predict(wide)[0][LIFT_INDEX] < 0
+    assert policy.predict(wide)[0][LIFT_INDEX] == 1.0
     cfgd = make_policy("cfgd", shared_controller)
-    assert step_n(cfgd, wide, 2)[15] < 0  # the reflex controller adjusts instead
+    assert step_n(cfgd, wide, 2)[LIFT_INDEX] < 0  # the reflex controller adjusts instead
 
 
 def test_adjust_timeout_lifts_a_stalled_adjustment(shared_controller, base_obs) -> None:
     policy = make_policy("pgd", shared_controller, adjust_timeout=0.05)
     wide = touch(base_obs, (True, True), tilt_deg=40.0)
-    assert step_n(policy, wide, 10)[15] < 0
-    assert step_n(policy, wide, 2)[15] == 1.0
+    assert step_n(policy, wide, 10)[LIFT_INDEX] < 0
+    assert step_n(policy, wide, 2)[LIFT_INDEX] == 1.0
 
 
 # ---------------------------------------------------------------- closed loop

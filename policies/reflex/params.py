@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from reflex_envs.envs.grasp_interface import CONTACT_THRESHOLD
+
 _COUNTS = ("contact_steps", "loss_steps", "lift_steps")
 _POSITIVE = (
     "closing_speed",
@@ -100,7 +102,7 @@ class ReflexParams:
     lift_angle: float = math.radians(10.0)
     """Stable-grasp threshold [rad] on the measured mean angle 0.5 (phi_1 + phi_2), as in the
     paper's experiments (10 deg)."""
-    contact_prob: float = 0.5
+    contact_prob: float = CONTACT_THRESHOLD
     """A fingertip senses contact when its reported contact probability exceeds this [-]."""
     contact_steps: int = 2
     """Consecutive sensed samples before a contact counts."""

@@ -3,7 +3,8 @@
 Per observation: the mode (:class:`~policies.reflex.modes.ReflexModes`), the desired fingertip
 twists of that mode (:func:`closing_twists`, :func:`adjusting_twists`), joint velocities from
 the joint-space QP of eq. (6) (:class:`~reflex_envs.control.FingertipController`), and the
-action ``clip(qdot / v_max, -1, 1)`` with ``a[15] = +1`` once the lift is requested.
+action ``clip(qdot / v_max, -1, 1)`` with the lift flag set once the lift is requested
+(:func:`~reflex_envs.envs.grasp_interface.encode_action`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from policies.reflex.fields import (
 from policies.reflex.modes import Mode, ModeDecision, ReflexModes
 from policies.reflex.params import ReflexParams
 from reflex_envs.control import FingertipController
+from reflex_envs.envs.grasp_interface import encode_action
 from reflex_envs.geometry.vec3 import cross, dot, norm
 from reflex_envs.sim.scene import build_controller_model
 
@@ -273,10 +275,8 @@ class ReflexPolicy:
             obs["tactile_prob"], obs["contact_point"], obs["contact_normal"]
         )
         self.last_decisions[env] = decision
-        action = np.zeros(self._n_joints + 1, dtype=np.float32)
         if decision.mode is Mode.LIFTING:
-            action[-1] = 1.0
-            return action
+            return encode_action(np.zeros(self._n_joints), lift=True)
         pos = obs["fingertip_pos"]
         force = normal_force(obs["tactile_force"], obs["tactile_point"])
         if decision.mode is Mode.ADJUSTING:
@@ -294,6 +294,4 @@ class ReflexPolicy:
             linear = closing_twists(decision, pos, force, self.params)
             angular, weights = None, (0.0,) * len(pos)
         result = self.controller.track(obs["qpos"], linear, angular, weights)
-        action[:-1] = np.clip(result.qdot / self._v_max, -1.0, 1.0)
-        action[-1] = -1.0
-        return action
+        return encode_action(np.clip(result.qdot / self._v_max, -1.0, 1.0), lift=False)

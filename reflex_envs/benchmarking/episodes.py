@@ -20,8 +20,8 @@ import numpy as np
 from tqdm import tqdm
 
 from reflex_envs.benchmarking.policy_specs import resolve_policy
+from reflex_envs.envs.grasp_interface import measured_mean_angle
 from reflex_envs.evaluation import Policy, run_episode
-from reflex_envs.geometry import grasp_angles
 
 N_PAPER_SIZES = 5
 """Sizes per paper family (box, cylinder, ellipsoid)."""
@@ -112,11 +112,7 @@ class _Collector:
         angle = info["true_grasp_angle_deg"]
         self.true.append(math.nan if angle is None else float(angle))
         self.both.append(bool(np.all(info["true_contact"])))
-        measured = math.nan
-        if np.all(obs["tactile_prob"] > 0.5):
-            angles = grasp_angles(obs["contact_point"], obs["contact_normal"])
-            measured = float(np.rad2deg(angles.mean()))
-        self.measured.append(measured)
+        self.measured.append(float(np.rad2deg(measured_mean_angle(obs))))
 
     def displacement(self) -> float:
         if self.first_pos is None or self.last_pos is None:

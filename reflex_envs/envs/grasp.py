@@ -8,16 +8,19 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_config import GraspTaskConfig
-from reflex_envs.envs.grasp_observation import (
-    contacts_in_world,
-    grasp_observation,
+from reflex_envs.envs.grasp_interface import (
+    LIFT_METRIC_KEYS,
+    decode_action,
+    grasp_action_space,
     grasp_observation_space,
+    in_contact,
+    measured_mean_angle,
 )
+from reflex_envs.envs.grasp_observation import contacts_in_world, grasp_observation
 from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.envs.pregrasp import EpisodeSetup, sample_setup
 from reflex_envs.envs.validation import validate_action
@@ -175,7 +178,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self.sensor = TactileSensor(tactile_noise, self.robot.fingertip_radius)
         self.dt = self.config.substeps * self.controller.model.opt.timestep
         self.observation_space = grasp_observation_space(self.robot)
-        self.action_space = spaces.Box(-1.0, 1.0, (len(JOINTS) + 1,), np.float32)
+        self.action_space = grasp_action_space()
 
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
@@ -256,13 +259,13 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if self.data is None:
             raise RuntimeError("call reset() before step()")
-        a = validate_action(action, self.action_space)
-        if self._lift is None and a[15] > 0.0:
+        qdot_fraction, lift = decode_action(validate_action(action, self.action_space))
+        if self._lift is None and lift:
             self._start_lift()
         if self._lift is not None:
             qdot = self._lift_command()
         else:
-            qdot = a[:15] * self.robot.v_max
+            qdot = qdot_fraction * self.robot.v_max
         try:
             step_joint_velocity(self.model, self.data, self.robot, qdot, self.config.substeps)
         except PhysicsDiverged as exc:
@@ -273,7 +276,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         )
 
         c = self.config
-        true_contact = ideal.prob > 0.5
+        true_contact = in_contact(ideal.prob)
         angle = self._true_mean_angle(ideal)
         rewards = {
             "reward_contact": c.reward_contact * float(true_contact.sum()),
@@ -317,7 +320,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     # ------------------------------------------------------------------ lift test
     def _start_lift(self) -> None:
         self._lift = LiftTest(self.config, self.dt)
-        measured = self._measured_mean_angle(self._obs)
+        measured = measured_mean_angle(self._obs)
         angle = self._true_angle
         last_angle, last_time = self._last_touch
         if not np.isfinite(angle) and self.data.time - last_time <= self.config.lift_angle_window:
@@ -340,14 +343,8 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         return bool(raised and between)
 
     def _episode_metrics(self) -> dict[str, Any]:
-        nan = float("nan")
-        metrics = {
-            "is_success": False,
-            "grasp_angle_at_lift_deg": nan,
-            "measured_grasp_angle_at_lift_deg": nan,
-            "time_to_lift_s": nan,
-            "object_displacement_m": nan,
-        }
+        metrics: dict[str, Any] = {"is_success": False}
+        metrics.update(dict.fromkeys(LIFT_METRIC_KEYS, float("nan")))
         metrics.update(self._lift_metrics)
         metrics["object_family"] = self.setup.obj.family
         metrics["object_size"] = self.setup.size_index
@@ -362,23 +359,17 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
 
     def _true_mean_angle(self, ideal: TactileReading) -> float:
         """Mean of phi_1, phi_2 [rad] from the true contacts; NaN unless both fingertips touch."""
-        if not np.all(ideal.prob > 0.5):
+        if not np.all(in_contact(ideal.prob)):
             return float("nan")
         points, normals = contacts_in_world(self.data, self.robot, ideal.point)
         return float(grasp_angles(points, normals).mean())
-
-    def _measured_mean_angle(self, obs: dict[str, np.ndarray]) -> float:
-        """Mean grasp angle [rad] from what the policy observed; NaN unless both sensed contact."""
-        if not np.all(obs["tactile_prob"] > 0.5):
-            return float("nan")
-        return float(grasp_angles(obs["contact_point"], obs["contact_normal"]).mean())
 
     def _info(self, ideal: TactileReading) -> dict[str, Any]:
         adr = self.model.joint(OBJECT_JOINT).qposadr[0]
         return {
             "object_pos": self.data.qpos[adr : adr + 3].copy(),
             "object_quat": self.data.qpos[adr + 3 : adr + 7].copy(),
-            "true_contact": ideal.prob > 0.5,
+            "true_contact": in_contact(ideal.prob),
             "true_grasp_angle_deg": (
                 float(np.rad2deg(self._true_angle)) if np.isfinite(self._true_angle) else None
             ),

@@ -1,4 +1,4 @@
-"""The Grasp observation: its space and its construction from joints, kinematics and touch.
+"""The Grasp observation: its construction from joints, kinematics and touch.
 
 One implementation for the simulated and the hardware env: the observation depends on the
 simulator only through the fingertip poses, forward kinematics of ``qpos`` in ``data``.
@@ -8,40 +8,10 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from gymnasium import spaces
 
+from reflex_envs.envs.grasp_interface import FORCE_RANGE
 from reflex_envs.sensors import TactileReading
-from reflex_envs.sim.robot import JOINTS, RobotInfo
-
-FORCE_RANGE = 30.0
-"""Observation bound of each tactile force component [N] (the sensor's normal range)."""
-SPEED_BOUND = 100.0
-"""Observation bound of joint velocities [rad/s]; faster is treated as a physics blow-up."""
-JOINT_MARGIN = 0.2
-"""[rad] beyond the joint range in the qpos bounds: joints overshoot slightly under contact."""
-POSITION_BOUND = 3.0
-"""Observation bound of world-frame positions [m]."""
-
-
-def grasp_observation_space(robot: RobotInfo) -> spaces.Dict:
-    """The ``Dict`` of float32 ``Box``es of every Grasp env (sim and hardware)."""
-    q_low = (robot.q_min - JOINT_MARGIN).astype(np.float32)
-    q_high = (robot.q_max + JOINT_MARGIN).astype(np.float32)
-    radius = np.float32(1.01 * robot.fingertip_radius)
-    box, f32, n = spaces.Box, np.float32, len(JOINTS)
-    return spaces.Dict(
-        {
-            "qpos": box(q_low, q_high, dtype=f32),
-            "qvel": box(-SPEED_BOUND, SPEED_BOUND, (n,), f32),
-            "fingertip_pos": box(-POSITION_BOUND, POSITION_BOUND, (2, 3), f32),
-            "fingertip_quat": box(-1.0, 1.0, (2, 4), f32),
-            "tactile_prob": box(0.0, 1.0, (2,), f32),
-            "tactile_point": box(-radius, radius, (2, 3), f32),
-            "tactile_force": box(-FORCE_RANGE, FORCE_RANGE, (2, 3), f32),
-            "contact_point": box(-POSITION_BOUND, POSITION_BOUND, (2, 3), f32),
-            "contact_normal": box(-1.0, 1.0, (2, 3), f32),
-        }
-    )
+from reflex_envs.sim.robot import RobotInfo
 
 
 def contacts_in_world(
@@ -63,7 +33,8 @@ def contacts_in_world(
 def grasp_observation(
     data: mujoco.MjData, robot: RobotInfo, reading: TactileReading
 ) -> dict[str, np.ndarray]:
-    """The observation from ``data`` (joints and forward kinematics) and a tactile reading."""
+    """The observation (of :func:`~reflex_envs.envs.grasp_interface.grasp_observation_space`)
+    from ``data`` (joints and forward kinematics) and a tactile reading."""
     ids = robot.fingertip_site_ids
     quat = np.empty((2, 4))
     for k, site in enumerate(ids):

@@ -31,7 +31,12 @@ import numpy as np
 from gymnasium import spaces
 
 from reflex_envs.control import SOLVED, FingertipController
-from reflex_envs.geometry import grasp_angles
+from reflex_envs.envs.grasp_interface import (
+    CONTACT_THRESHOLD,
+    LIFT_INDEX,
+    N_JOINTS,
+    measured_mean_angle,
+)
 from reflex_envs.sim.scene import build_controller_model
 
 Observation = Mapping[str, np.ndarray]
@@ -127,22 +132,18 @@ class FingertipVelocityMap:
             np.asarray(observation["qpos"], dtype=float), self.fingertip_velocity(observation, a)
         )
         self.last_status = result.status
-        inner = np.empty(len(self._v_max) + 1, dtype=np.float32)
-        inner[:-1] = np.clip(result.qdot / self._v_max, -1.0, 1.0)
-        inner[-1] = a[6]
+        inner = np.empty(N_JOINTS + 1, dtype=np.float32)
+        inner[:LIFT_INDEX] = np.clip(result.qdot / self._v_max, -1.0, 1.0)
+        inner[LIFT_INDEX] = a[6]
         return inner
 
 
 def lift_criterion(
-    observation: Observation, max_angle_deg: float = 10.0, min_prob: float = 0.5
+    observation: Observation, max_angle_deg: float = 10.0, min_prob: float = CONTACT_THRESHOLD
 ) -> bool:
-    """Both ``tactile_prob`` > ``min_prob`` and the mean of phi_1, phi_2 computed from the observed
-    ``contact_point`` / ``contact_normal`` (world frame) below ``max_angle_deg``."""
-    if not np.all(np.asarray(observation["tactile_prob"]) > min_prob):
-        return False
-    points = np.asarray(observation["contact_point"], dtype=float)
-    normals = np.asarray(observation["contact_normal"], dtype=float)
-    return bool(np.rad2deg(grasp_angles(points, normals).mean()) < max_angle_deg)
+    """Both ``tactile_prob`` > ``min_prob`` and the :func:`measured_mean_angle` below
+    ``max_angle_deg``."""
+    return bool(np.rad2deg(measured_mean_angle(observation, min_prob)) < max_angle_deg)
 
 
 class AutoLiftMap:
@@ -150,7 +151,7 @@ class AutoLiftMap:
     the latest observation, else -1. The inner action's last entry must be the lift request
     (the Grasp action, or :class:`FingertipVelocityMap`'s)."""
 
-    def __init__(self, max_angle_deg: float = 10.0, min_prob: float = 0.5) -> None:
+    def __init__(self, max_angle_deg: float = 10.0, min_prob: float = CONTACT_THRESHOLD) -> None:
         if not 0 < max_angle_deg < 180:
             raise ValueError(f"max_angle_deg must lie in (0, 180), got {max_angle_deg!r}")
         if not 0 <= min_prob < 1:
@@ -217,7 +218,9 @@ class AutoLift(ActionMapWrapper):
 
     map_class = AutoLiftMap
 
-    def __init__(self, env: gym.Env, max_angle_deg: float = 10.0, min_prob: float = 0.5) -> None:
+    def __init__(
+        self, env: gym.Env, max_angle_deg: float = 10.0, min_prob: float = CONTACT_THRESHOLD
+    ) -> None:
         super().__init__(env, AutoLiftMap(max_angle_deg, min_prob))
 
 

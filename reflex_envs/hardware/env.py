@@ -8,16 +8,15 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
+from reflex_envs.envs.grasp_interface import decode_action, grasp_action_space
 from reflex_envs.envs.validation import validate_action
 from reflex_envs.hardware.client import RobotClient
 from reflex_envs.hardware.errors import RobotConnectionError
 from reflex_envs.hardware.observation import MeasuredObservation
 from reflex_envs.hardware.protocol import StateMessage
 from reflex_envs.hardware.transport import DEFAULT_ENDPOINT
-from reflex_envs.sim.robot import JOINTS
 
 
 class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
@@ -81,7 +80,7 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self._observe = MeasuredObservation()
         self.robot = self._observe.robot
         self.observation_space = self._observe.observation_space
-        self.action_space = spaces.Box(-1.0, 1.0, (len(JOINTS) + 1,), np.float32)
+        self.action_space = grasp_action_space()
         self.client = RobotClient(endpoint, key, timeout_s, busy_timeout_s)
         self._state: StateMessage | None = None
         self._max_steps: int | None = None
@@ -123,9 +122,9 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if self._state is None:
             raise RuntimeError("call reset() before step()")
-        a = validate_action(action, self.action_space)
+        qdot_fraction, lift = decode_action(validate_action(action, self.action_space))
         previous = self._state
-        self.client.send_command(a[:15] * self.robot.v_max, previous.seq, lift=bool(a[15] > 0))
+        self.client.send_command(qdot_fraction * self.robot.v_max, previous.seq, lift=lift)
         state = self.client.wait_state(after_seq=previous.seq)
         self._state = state
         self._steps += 1

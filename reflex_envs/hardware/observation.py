@@ -5,7 +5,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from reflex_envs.envs.grasp_observation import grasp_observation, grasp_observation_space
+from reflex_envs.envs.grasp_interface import grasp_observation_space
+from reflex_envs.envs.grasp_observation import grasp_observation
 from reflex_envs.sensors import TactileReading
 from reflex_envs.sim.robot import RobotInfo
 from reflex_envs.sim.scene import build_controller_model

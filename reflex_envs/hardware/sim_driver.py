@@ -10,23 +10,11 @@ from typing import Any
 import numpy as np
 
 from reflex_envs.envs.grasp import GraspEnv, home_configuration
+from reflex_envs.envs.grasp_interface import EPISODE_METRIC_KEYS, N_JOINTS, encode_action
 from reflex_envs.hardware.driver import EpisodeOutcome, JointLimits, RobotDriver, RobotState
 from reflex_envs.sensors import TactileNoise, TactileReading
 from reflex_envs.sim.objects import PAPER_FAMILIES
 from reflex_envs.sim.physics import hold_configuration
-
-METRIC_KEYS = (
-    "is_success",
-    "grasp_angle_at_lift_deg",
-    "measured_grasp_angle_at_lift_deg",
-    "time_to_lift_s",
-    "object_displacement_m",
-    "object_family",
-    "object_size",
-    "knocked_away",
-    "physics_diverged",
-)
-"""Entries of the Grasp env's final ``info`` the driver reports in its episode outcome."""
 
 
 def _plain(value: Any) -> Any:
@@ -55,7 +43,7 @@ class SimDriver(RobotDriver):
 
     Behaviour as a robot:
 
-    * ``command(qdot, lift)``: the env action ``qdot / v_max`` with ``a[15] = +1`` for a lift;
+    * ``command(qdot, lift)``: the env action of ``qdot / v_max`` and the lift request;
       once the lift test runs, the env runs it to the end and ignores joint commands (a watchdog
       hold does not interrupt it; an e-stop does).
     * ``estop``: the simulation stops (the robot's joint velocities are zeroed and physics
@@ -64,7 +52,8 @@ class SimDriver(RobotDriver):
       the episode starts with the policy's first action, as in Grasp-v0 (then it runs in real
       time whatever the client does; a late command finds the previous one applied).
     * When the episode ends (termination or truncation) the simulation pauses and every state
-      carries the outcome (``is_success`` and the lift metrics, :data:`METRIC_KEYS`).
+      carries the outcome (the entries of the final ``info`` named in
+      :data:`~reflex_envs.envs.grasp_interface.EPISODE_METRIC_KEYS`).
     * ``home``: the episode ends and the arm-hand is parked at the Grasp env's home
       configuration (a simulator teleports); ``reset(seed)``: ``GraspEnv.reset(seed=seed)`` draws
       a new object and reaches the pre-grasp, so equal seeds give the episodes of Grasp-v0.
@@ -120,7 +109,7 @@ class SimDriver(RobotDriver):
         obs, _, terminated, truncated, info = self.env.step(self._action)
         outcome = None
         if terminated or truncated:
-            metrics = {k: _plain(info[k]) for k in METRIC_KEYS if k in info}
+            metrics = {k: _plain(info[k]) for k in EPISODE_METRIC_KEYS if k in info}
             outcome = EpisodeOutcome(bool(terminated), bool(truncated), metrics)
             self._running = False
         self._state = self._sample(
@@ -130,12 +119,10 @@ class SimDriver(RobotDriver):
 
     def command(self, qdot: np.ndarray, lift: bool) -> None:
         self._started = True
-        self._action[:-1] = np.clip(qdot / self._limits.v_max, -1.0, 1.0)
-        self._action[-1] = 1.0 if lift else -1.0
+        self._action = encode_action(np.clip(qdot / self._limits.v_max, -1.0, 1.0), lift)
 
     def hold(self) -> None:
-        self._action[:-1] = 0.0
-        self._action[-1] = -1.0
+        self._action = encode_action(np.zeros(N_JOINTS), lift=False)
 
     def estop(self) -> None:
         self._estop.set()

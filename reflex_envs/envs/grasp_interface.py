@@ -1,0 +1,113 @@
+"""The Grasp task's interface, one definition for the simulated and the hardware env, the
+policies, the wrappers and the benchmark.
+
+* Observation: :func:`grasp_observation_space` (built by
+  :func:`reflex_envs.envs.grasp_observation.grasp_observation`).
+* Action: :func:`grasp_action_space`, ``Box(-1, 1, (16,), float32)``: ``a[:15]`` the joint
+  velocities as fractions of each joint's velocity limit, ``a[LIFT_INDEX] > 0`` the lift request
+  (:func:`encode_action`, :func:`decode_action`).
+* Touch: a fingertip senses contact when its ``tactile_prob`` exceeds
+  :data:`CONTACT_THRESHOLD`; :func:`measured_mean_angle` is the grasp angle a policy can see.
+* Metrics: the keys of the final ``info`` of an episode (:data:`EPISODE_METRIC_KEYS`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from gymnasium import spaces
+
+from reflex_envs.geometry import grasp_angles
+from reflex_envs.sim.robot import JOINTS, RobotInfo
+
+N_JOINTS = len(JOINTS)
+"""Commanded joints: arm joints 1-7, then (splay, MCP, PIP, DIP) x 2."""
+LIFT_INDEX = N_JOINTS
+"""Index of the lift request in the action (the last entry)."""
+CONTACT_THRESHOLD = 0.5
+"""A fingertip senses (or, for the ideal reading, truly has) contact when its contact
+probability exceeds this [-]."""
+
+FORCE_RANGE = 30.0
+"""Observation bound of each tactile force component [N] (the sensor's normal range)."""
+SPEED_BOUND = 100.0
+"""Observation bound of joint velocities [rad/s]; faster is treated as a physics blow-up."""
+JOINT_MARGIN = 0.2
+"""[rad] beyond the joint range in the qpos bounds: joints overshoot slightly under contact."""
+POSITION_BOUND = 3.0
+"""Observation bound of world-frame positions [m]."""
+
+LIFT_METRIC_KEYS = (
+    "grasp_angle_at_lift_deg",
+    "measured_grasp_angle_at_lift_deg",
+    "time_to_lift_s",
+    "object_displacement_m",
+)
+"""Metrics of the lift request: true and measured mean angle [deg], its time [s], the object's
+displacement before it [m]; NaN when no lift was asked for."""
+EPISODE_METRIC_KEYS = (
+    "is_success",
+    *LIFT_METRIC_KEYS,
+    "object_family",
+    "object_size",
+    "knocked_away",
+    "physics_diverged",
+)
+"""Entries of an episode's final ``info`` that describe its outcome (a robot driver reports
+those it has)."""
+
+
+def grasp_observation_space(robot: RobotInfo) -> spaces.Dict:
+    """The ``Dict`` of float32 ``Box``es of every Grasp env (sim and hardware)."""
+    q_low = (robot.q_min - JOINT_MARGIN).astype(np.float32)
+    q_high = (robot.q_max + JOINT_MARGIN).astype(np.float32)
+    radius = np.float32(1.01 * robot.fingertip_radius)
+    box, f32, n = spaces.Box, np.float32, N_JOINTS
+    return spaces.Dict(
+        {
+            "qpos": box(q_low, q_high, dtype=f32),
+            "qvel": box(-SPEED_BOUND, SPEED_BOUND, (n,), f32),
+            "fingertip_pos": box(-POSITION_BOUND, POSITION_BOUND, (2, 3), f32),
+            "fingertip_quat": box(-1.0, 1.0, (2, 4), f32),
+            "tactile_prob": box(0.0, 1.0, (2,), f32),
+            "tactile_point": box(-radius, radius, (2, 3), f32),
+            "tactile_force": box(-FORCE_RANGE, FORCE_RANGE, (2, 3), f32),
+            "contact_point": box(-POSITION_BOUND, POSITION_BOUND, (2, 3), f32),
+            "contact_normal": box(-1.0, 1.0, (2, 3), f32),
+        }
+    )
+
+
+def grasp_action_space() -> spaces.Box:
+    """``Box(-1, 1, (16,), float32)``: joint velocity fractions, then the lift request."""
+    return spaces.Box(-1.0, 1.0, (N_JOINTS + 1,), np.float32)
+
+
+def encode_action(qdot_fraction: np.ndarray, lift: bool) -> np.ndarray:
+    """The (16,) float32 action: ``qdot_fraction`` (15,) (joint velocity / its limit, in
+    [-1, 1]) and the lift request as +1 (lift) or -1."""
+    action = np.empty(N_JOINTS + 1, dtype=np.float32)
+    action[:LIFT_INDEX] = qdot_fraction
+    action[LIFT_INDEX] = 1.0 if lift else -1.0
+    return action
+
+
+def decode_action(action: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The joint velocity fractions (15,) and the lift request of a (16,) action."""
+    return action[:LIFT_INDEX], bool(action[LIFT_INDEX] > 0.0)
+
+
+def in_contact(prob: np.ndarray, threshold: float = CONTACT_THRESHOLD) -> np.ndarray:
+    """Per fingertip: its contact probability exceeds ``threshold`` (bool)."""
+    return np.asarray(prob) > threshold
+
+
+def measured_mean_angle(
+    observation: Mapping[str, np.ndarray], threshold: float = CONTACT_THRESHOLD
+) -> float:
+    """Mean of phi_1, phi_2 [rad] from the observed ``contact_point`` / ``contact_normal``
+    (world frame); NaN unless both fingertips sense contact (``tactile_prob`` > ``threshold``)."""
+    if not np.all(in_contact(observation["tactile_prob"], threshold)):
+        return float("nan")
+    return float(grasp_angles(observation["contact_point"], observation["contact_normal"]).mean())
