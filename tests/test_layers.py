@@ -122,3 +122,16 @@ def test_third_party_entry_point_runs_in_the_benchmark_by_name(tmp_path: Path) -
     )
     policy, lifted, steps = done.stdout.split()
     assert (policy, lifted) == ("hold", "True") and int(steps) >= 1
+
+
+def test_training_cli_imports_without_torch_and_baselines_come_from_the_registry() -> None:
+    done = _run(
+        """
+        import sys
+        from reflex_envs.training import cli, evaluate
+        print(any(m in sys.modules for m in ("torch", "stable_baselines3", "policies")))
+        print(type(evaluate.baseline("ReflexEnvs/Antipodal-v0", "cfgd")).__name__)
+        print(type(evaluate.baseline("ReflexEnvs/Grasp-v0", "cfgd")).__name__)
+        """
+    )
+    assert done.stdout.split() == ["False", "AntipodalPolicy", "ReflexPolicy"]

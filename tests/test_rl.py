@@ -19,6 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 import reflex_envs  # noqa: F401  (registers the environments)
 from policies import LearnedPolicy, PinchClosePolicy, learned
 from reflex_envs.control import SOLVED
+from reflex_envs.envs.grasp_interface import LIFT_INDEX, grasp_action_space
 from reflex_envs.envs.wrappers import (
     AutoLift,
     AutoLiftMap,
@@ -34,18 +35,13 @@ from reflex_envs.envs.wrappers import (
     wrap,
 )
 from reflex_envs.registration import ENV_SPECS
+from reflex_envs.training import cli
+from reflex_envs.training.run import train
 
 ROOT = Path(__file__).resolve().parents[1]
 SIM_IDS = [env_id for env_id in ENV_SPECS if env_id != "ReflexEnvs/GraspHardware-v0"]
 ALLOWED_WARNING = "unconventional shape"
 """SB3's note on (2, 3) observation boxes, which MultiInputPolicy flattens itself."""
-
-
-def _train_rl() -> Any:
-    spec = importlib.util.spec_from_file_location("train_rl", ROOT / "scripts" / "train_rl.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _check_quietly(env: gym.Env) -> None:
@@ -98,7 +94,7 @@ def test_fingertip_velocity_tracks_a_feasible_velocity_through_the_qp() -> None:
     v = 0.02 * np.stack([gap, -gap]) / np.linalg.norm(gap)
     action = np.append(v.reshape(-1) / 0.1, -1.0).astype(np.float32)
     inner = action_map(obs, action)
-    assert inner.shape == (16,) and inner[15] == -1.0 and action_map.last_status == SOLVED
+    assert inner.shape == (16,) and inner[LIFT_INDEX] == -1.0 and action_map.last_status == SOLVED
     assert np.all(np.abs(inner[:15]) <= 1.0)
     qdot = inner[:15] * robot.v_max
     q = obs["qpos"].astype(float)
@@ -167,7 +163,7 @@ class ReplayEnv(gym.Env):
         self.observation_space = spaces.Dict(
             {k: spaces.Box(-1.0, 1.0, v.shape, np.float32) for k, v in observations[0].items()}
         )
-        self.action_space = spaces.Box(-1.0, 1.0, (16,), np.float32)
+        self.action_space = grasp_action_space()
         self.actions: list[np.ndarray] = []
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> Any:
@@ -195,7 +191,7 @@ def test_auto_lift_fires_exactly_when_the_criterion_holds() -> None:
     env.reset()
     for _ in range(len(script) - 1):
         env.step(np.zeros(15, dtype=np.float32))
-    lifts = [float(a[15]) for a in inner.actions]
+    lifts = [float(a[LIFT_INDEX]) for a in inner.actions]
     assert lifts == [-1.0, -1.0, -1.0, 1.0, 1.0]  # decided on the observation before each step
     assert [lift_criterion(o) for o in script[:-1]] == [a > 0 for a in lifts]
 
@@ -211,7 +207,7 @@ def test_fast_forward_lift_runs_the_lift_test_in_one_step() -> None:
     env = FastForwardLift(gym.make("ReflexEnvs/Grasp-v0", tactile_noise="none"))
     env.reset(seed=1)
     lift = np.zeros(16, dtype=np.float32)
-    lift[15] = 1.0
+    lift[LIFT_INDEX] = 1.0
     _, _, terminated, truncated, info = env.step(lift)
     assert terminated and not truncated
     assert info["lift_steps"] > 100 and "is_success" in info
@@ -282,9 +278,8 @@ TINY = {
 def test_tiny_training_run_saves_a_model_that_reloads(
     algo: str, env_id: str, tmp_path: Path
 ) -> None:
-    train_rl = _train_rl()
     args = ["--smoke", "--algo", algo, "--env", env_id, "--out", str(tmp_path), "--no-progress"]
-    assert train_rl.main([*args, *TINY[env_id], "--plot", str(tmp_path / "curve.png")]) == 0
+    assert cli.main([*args, *TINY[env_id], "--plot", str(tmp_path / "curve.png")]) == 0
     run = json.loads((tmp_path / "model.json").read_text())
     assert run["algo"] == algo and run["env_id"] == env_id
     assert run["budget"]["timesteps"] >= 256 and run["wall_time_s"] > 0
@@ -309,10 +304,9 @@ def test_tiny_training_run_saves_a_model_that_reloads(
 
 
 def test_saved_model_reloads_with_the_same_actions_single_and_batched(tmp_path: Path) -> None:
-    train_rl = _train_rl()
     grasp = ["--env", "ReflexEnvs/Grasp-v0", *TINY["ReflexEnvs/Grasp-v0"]]
-    args = train_rl.parse_args(["--smoke", "--no-progress", *grasp])
-    trained, _ = train_rl.train(args, tmp_path)
+    args = cli.parse_args(["--smoke", "--no-progress", *grasp])
+    trained, _ = train(args, tmp_path, "test")
     reloaded = learned.load_file(tmp_path / "model.zip")
     env = gym.make("ReflexEnvs/Grasp-v0")
     observations = [env.reset(seed=s)[0] for s in (0, 1)]
@@ -328,9 +322,8 @@ def test_saved_model_reloads_with_the_same_actions_single_and_batched(tmp_path: 
 def test_benchmark_loads_a_train_rl_model_file_with_its_wrappers(tmp_path: Path) -> None:
     from reflex_envs.benchmarking import resolve_policy
 
-    train_rl = _train_rl()
     grasp = ["--env", "ReflexEnvs/Grasp-v0", *TINY["ReflexEnvs/Grasp-v0"]]
-    trained, _ = train_rl.train(train_rl.parse_args(["--smoke", "--no-progress", *grasp]), tmp_path)
+    trained, _ = train(cli.parse_args(["--smoke", "--no-progress", *grasp]), tmp_path, "test")
     policy = resolve_policy(str(tmp_path / "model.zip"))
     assert isinstance(policy, LearnedPolicy)
     obs, _ = gym.make("ReflexEnvs/Grasp-v0").reset(seed=3)
@@ -343,7 +336,7 @@ def test_tensorboard_flag_needs_the_package() -> None:
     if importlib.util.find_spec("tensorboard") is not None:
         pytest.skip("tensorboard is installed")
     with pytest.raises(SystemExit):
-        _train_rl().parse_args(["--tensorboard", "tb"])
+        cli.parse_args(["--tensorboard", "tb"])
 
 
 def test_shipped_models_load_by_name_and_run() -> None:
@@ -386,10 +379,10 @@ def test_pinch_closer_closes_the_hand_and_lifts_on_the_criterion() -> None:
     gap0 = np.linalg.norm(np.subtract(*obs["fingertip_pos"]))
     for _ in range(20):
         action, _ = policy.predict(obs)
-        assert action.shape == (16,) and action[15] == -1.0  # no contact yet: no lift
+        assert action.shape == (16,) and action[LIFT_INDEX] == -1.0  # no contact yet: no lift
         obs, *_ = env.step(action)
     assert np.linalg.norm(np.subtract(*obs["fingertip_pos"])) < gap0 - 0.006  # 0.1 s at 2x5 cm/s
     touching = dict(obs, tactile_prob=np.ones(2, np.float32))
     touching["contact_point"] = np.array([[0.0, -0.02, 0.0], [0.0, 0.02, 0.0]])
     touching["contact_normal"] = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])  # antipodal
-    assert policy.predict(touching)[0][15] == 1.0
+    assert policy.predict(touching)[0][LIFT_INDEX] == 1.0

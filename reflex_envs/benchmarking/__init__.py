@@ -20,6 +20,7 @@ from reflex_envs.benchmarking.episodes import (
 from reflex_envs.benchmarking.policy_specs import (
     POLICY_REGISTRY,
     PolicySpecError,
+    named_policies,
     register_policy,
     resolve_policy,
     valid_specs,
@@ -52,6 +53,7 @@ __all__ = [
     "iqr",
     "make_policy",
     "median",
+    "named_policies",
     "register_policy",
     "resolve_policy",
     "results_json",
