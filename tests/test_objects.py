@@ -202,7 +202,7 @@ def test_support_width_and_rest_height() -> None:
     directions = np.random.default_rng(0).normal(size=(50, 3))
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     for obj in RANDOM_OBJECTS[:3]:
-        mesh_support = (superquadric_vertices(obj.size, *obj.exponents) @ directions.T).max(axis=0)
+        mesh_support = (superquadric_vertices(obj.shape) @ directions.T).max(axis=0)
         support = obj.support(directions)
         assert np.all(mesh_support <= support + 1e-9)
         assert np.all(support - mesh_support < 0.001)

@@ -1,7 +1,8 @@
-"""Analytic contact geometry: surfaces and the antipodal grasp-stability function (numpy only)."""
+"""Analytic geometry (numpy only): the object shape families, contact surfaces and the antipodal
+grasp-stability function."""
 
 from reflex_envs.geometry.ellipsoid import Ellipsoid
-from reflex_envs.geometry.families import SURFACE_FAMILIES, random_surface
+from reflex_envs.geometry.families import SOLIDS, SURFACE_FAMILIES, random_surface
 from reflex_envs.geometry.grasp_stability import (
     cross_finger_gradient,
     grasp_angle_gradients,
@@ -9,13 +10,19 @@ from reflex_envs.geometry.grasp_stability import (
     grasp_stability,
     stability_gradient,
 )
+from reflex_envs.geometry.primitives import Box, Cylinder
+from reflex_envs.geometry.solid import Solid
 from reflex_envs.geometry.superquadric import Superquadric
 from reflex_envs.geometry.surface import Surface
 from reflex_envs.geometry.torus import Torus
 
 __all__ = [
+    "SOLIDS",
     "SURFACE_FAMILIES",
+    "Box",
+    "Cylinder",
     "Ellipsoid",
+    "Solid",
     "Superquadric",
     "Surface",
     "Torus",

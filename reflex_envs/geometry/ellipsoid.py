@@ -7,12 +7,13 @@ from typing import ClassVar
 
 import numpy as np
 
+from reflex_envs.geometry.solid import Solid
 from reflex_envs.geometry.surface import Array, Surface, rejection_sample, unit_vectors
 
 _NEWTON_MAX_ITER = 100
 
 
-class Ellipsoid(Surface):
+class Ellipsoid(Surface, Solid):
     """Ellipsoid with semi-axes ``axes`` = (a, b, c) [m] along the frame's x, y, z.
 
     The projection is exact (D. Eberly, "Distance from a point to an ellipse, an ellipsoid, or a
@@ -21,6 +22,7 @@ class Ellipsoid(Surface):
     """
 
     family: ClassVar[str] = "ellipsoid"
+    SIZE_NAMES: ClassVar[tuple[str, ...]] = ("a", "b", "c")
     AXES_RANGE: ClassVar[tuple[float, float]] = (0.02, 0.06)
     """Semi-axis lengths [m] drawn by :meth:`random`, each uniform in this range."""
 
@@ -44,6 +46,22 @@ class Ellipsoid(Surface):
     def max_extent(cls) -> float:
         """Largest distance [m] from the centre that any :meth:`random` ellipsoid reaches."""
         return cls.AXES_RANGE[1]
+
+    @classmethod
+    def from_size(cls, size: tuple[float, ...], exponents: tuple[float, float] | None) -> Ellipsoid:
+        return cls(size)
+
+    @property
+    def size(self) -> tuple[float, ...]:
+        return tuple(float(a) for a in self.axes)
+
+    def support(self, directions: Array) -> Array:
+        return np.linalg.norm(directions * self.axes, axis=1)
+
+    @property
+    def volume(self) -> float:
+        a, b, c = self.size
+        return 4.0 / 3.0 * math.pi * a * b * c
 
     def implicit(self, points: Array) -> Array:
         p = np.asarray(points, dtype=float)

@@ -1,13 +1,25 @@
-"""The registry of surface families that environments draw from by name."""
+"""The registries of shape families: every object solid, and the analytic contact surfaces."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from reflex_envs.geometry.ellipsoid import Ellipsoid
+from reflex_envs.geometry.primitives import Box, Cylinder
+from reflex_envs.geometry.solid import Solid
 from reflex_envs.geometry.superquadric import Superquadric
 from reflex_envs.geometry.surface import Surface
 from reflex_envs.geometry.torus import Torus
+
+SOLIDS: dict[str, type[Solid]] = {
+    "box": Box,
+    "cylinder": Cylinder,
+    "ellipsoid": Ellipsoid,
+    "superquadric": Superquadric,
+    "torus": Torus,
+}
+"""Family name -> the family's one shape model (support, volume; built by ``from_size``), used
+by the geometry and the simulator's objects alike."""
 
 SURFACE_FAMILIES: dict[str, type[Ellipsoid] | type[Superquadric] | type[Torus]] = {
     "ellipsoid": Ellipsoid,

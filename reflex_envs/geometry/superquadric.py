@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
 
+from reflex_envs.geometry.solid import Solid
 from reflex_envs.geometry.surface import Array, Surface, rejection_sample, unit_vectors
 
 _PROJECT_MAX_ITER = 100
@@ -14,7 +16,7 @@ _BOUND_DIRECTIONS = 4096
 _BOUND_MARGIN = 1.25
 
 
-class Superquadric(Surface):
+class Superquadric(Surface, Solid):
     """Superquadric with semi-axes (a, b, c) [m] and shape exponents e1 (z), e2 (xy).
 
     e = 1 gives an ellipsoid, e < 1 a box-like shape, e > 1 a pinched one; the exponents are kept
@@ -27,6 +29,7 @@ class Superquadric(Surface):
     """
 
     family: ClassVar[str] = "superquadric"
+    SIZE_NAMES: ClassVar[tuple[str, ...]] = ("a", "b", "c")
     AXES_RANGE: ClassVar[tuple[float, float]] = (0.02, 0.06)
     """Semi-axis lengths [m] drawn by :meth:`random`."""
     EXPONENT_RANGE: ClassVar[tuple[float, float]] = (0.4, 1.4)
@@ -55,6 +58,47 @@ class Superquadric(Surface):
     def max_extent(cls) -> float:
         """Largest distance [m] from the centre that any :meth:`random` superquadric reaches."""
         return float(np.sqrt(3.0) * cls.AXES_RANGE[1])
+
+    @classmethod
+    def from_size(
+        cls, size: tuple[float, ...], exponents: tuple[float, float] | None
+    ) -> Superquadric:
+        if exponents is None:
+            raise ValueError("a superquadric needs exponents (e1, e2) in (0, 2)")
+        return cls(size, *exponents)
+
+    @property
+    def size(self) -> tuple[float, ...]:
+        return tuple(float(a) for a in self.axes)
+
+    def support(self, directions: Array) -> Array:
+        # The gauge is a nested norm ||(||(x/a, y/b)||_p, z/c)||_q with p = 2/e2 and q = 2/e1;
+        # its support function is the dual nested norm with the conjugate exponents.
+        scaled = directions * self.axes
+        xy = _lp_norm(scaled[:, :2], 2.0 / (2.0 - self.e2))
+        return _lp_norm(np.stack([xy, scaled[:, 2]], axis=1), 2.0 / (2.0 - self.e1))
+
+    @property
+    def volume(self) -> float:
+        # Jaklic et al., "Segmentation and Recovery of Superquadrics" (2000):
+        # V = 2 a b c e1 e2 B(e1/2 + 1, e1) B(e2/2, e2/2).
+        a, b, c = self.size
+        e1, e2 = self.e1, self.e2
+        return 2.0 * a * b * c * e1 * e2 * _beta(e1 / 2 + 1, e1) * _beta(e2 / 2, e2 / 2)
+
+    def width_culprit(self, widest: bool) -> str:
+        return f"{super().width_culprit(widest)} with e2 = {self.e2}"
+
+    def point(self, eta: Array, omega: Array) -> Array:
+        """The surface point [m] at latitude ``eta`` and longitude ``omega`` [rad] (broadcast),
+        shape ``(..., 3)``: (a cos^e1(eta) cos^e2(omega), b cos^e1(eta) sin^e2(omega),
+        c sin^e1(eta)), powers keeping the sign."""
+        a, b, c = self.axes
+        ring = _signed_power(np.cos(eta), self.e1)
+        x = a * ring * _signed_power(np.cos(omega), self.e2)
+        y = b * ring * _signed_power(np.sin(omega), self.e2)
+        z = np.broadcast_to(c * _signed_power(np.sin(eta), self.e1), x.shape)
+        return np.stack([x, y, z], axis=-1)
 
     def _gauge(self, p: Array) -> Array:
         """G(p), homogeneous of degree 1, equal to 1 on the surface."""
@@ -159,18 +203,8 @@ class Superquadric(Surface):
     def mesh(self, resolution: int = 40) -> tuple[Array, Array, Array]:
         eta = np.linspace(-np.pi / 2, np.pi / 2, resolution)
         omega = np.linspace(-np.pi, np.pi, resolution)
-        ee, ww = np.meshgrid(eta, omega)
-
-        def spow(v: Array, e: float) -> Array:
-            return np.sign(v) * np.abs(v) ** e
-
-        a, b, c = self.axes
-        ce = spow(np.cos(ee), self.e1)
-        return (
-            a * ce * spow(np.cos(ww), self.e2),
-            b * ce * spow(np.sin(ww), self.e2),
-            c * spow(np.sin(ee), self.e1),
-        )
+        x = self.point(*np.meshgrid(eta, omega))
+        return x[..., 0], x[..., 1], x[..., 2]
 
     def params(self) -> dict[str, float]:
         a, b, c = self.axes
@@ -179,6 +213,22 @@ class Superquadric(Surface):
     @property
     def bounding_radius(self) -> float:
         return float(np.linalg.norm(self.axes))
+
+
+def _signed_power(v: Array, e: float) -> Array:
+    return np.sign(v) * np.abs(v) ** e
+
+
+def _lp_norm(x: Array, p: float) -> Array:
+    """L_p norm along the last axis, scaled by the largest entry so large p cannot underflow."""
+    x = np.abs(x)
+    top = x.max(axis=-1)
+    safe = np.where(top > 0.0, top, 1.0)
+    return top * (((x / safe[..., None]) ** p).sum(axis=-1)) ** (1.0 / p)
+
+
+def _beta(x: float, y: float) -> float:
+    return math.gamma(x) * math.gamma(y) / math.gamma(x + y)
 
 
 def _fibonacci_sphere(n: int) -> Array:

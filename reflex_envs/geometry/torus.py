@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
 
+from reflex_envs.geometry.solid import Solid
 from reflex_envs.geometry.surface import Array, Surface, rejection_sample
 
 
-class Torus(Surface):
+class Torus(Surface, Solid):
     """Torus with major radius ``R`` (centre of the tube) and minor radius ``r`` (tube) [m].
 
     The hole is real: the inner radius R - r and outer radius R + r bound the surface in the xy
@@ -17,6 +19,7 @@ class Torus(Surface):
     """
 
     family: ClassVar[str] = "torus"
+    SIZE_NAMES: ClassVar[tuple[str, ...]] = ("major_radius", "minor_radius")
     MAJOR_RANGE: ClassVar[tuple[float, float]] = (0.03, 0.06)
     """Major radius R [m] drawn by :meth:`random`."""
     MINOR_RATIO_RANGE: ClassVar[tuple[float, float]] = (0.3, 0.7)
@@ -43,6 +46,32 @@ class Torus(Surface):
     def max_extent(cls) -> float:
         """Largest distance [m] from the centre that any :meth:`random` torus reaches."""
         return cls.MAJOR_RANGE[1] * (1.0 + cls.MINOR_RATIO_RANGE[1])
+
+    @classmethod
+    def from_size(cls, size: tuple[float, ...], exponents: tuple[float, float] | None) -> Torus:
+        return cls(*size)
+
+    @property
+    def size(self) -> tuple[float, ...]:
+        return (self.major_radius, self.minor_radius)
+
+    def support(self, directions: Array) -> Array:
+        return self.major_radius * np.hypot(directions[:, 0], directions[:, 1]) + self.minor_radius
+
+    @property
+    def volume(self) -> float:
+        return 2.0 * math.pi**2 * self.major_radius * self.minor_radius**2
+
+    def width_culprit(self, widest: bool) -> str:
+        outer = self.major_radius + self.minor_radius
+        return f"major_radius + minor_radius = {outer:.4g} m (outer radius)"
+
+    def point(self, u: Array, v: Array) -> Array:
+        """The surface point [m] at ring angle ``u`` and tube angle ``v`` [rad] (broadcast),
+        shape ``(..., 3)``: ((R + r cos v) cos u, (R + r cos v) sin u, r sin v)."""
+        ring = self.major_radius + self.minor_radius * np.cos(v)
+        height = np.broadcast_to(self.minor_radius * np.sin(v), np.broadcast(u, v).shape)
+        return np.stack([ring * np.cos(u), ring * np.sin(u), height], axis=-1)
 
     def _core_offset(self, p: Array) -> Array:
         """p minus its closest point on the core circle (radius R in the xy plane)."""
@@ -91,18 +120,16 @@ class Torus(Surface):
         def propose(rng: np.random.Generator, k: int) -> tuple[Array, Array]:
             u, v = rng.uniform(0.0, 2.0 * np.pi, size=(2, k))
             ring = big + small * np.cos(v)
-            pts = np.stack([ring * np.cos(u), ring * np.sin(u), small * np.sin(v)], axis=1)
             # Area element r (R + r cos v) du dv, bounded by r (R + r).
-            return pts, rng.random(k) * (big + small) < ring
+            return self.point(u, v), rng.random(k) * (big + small) < ring
 
         return rejection_sample(rng, n, propose)
 
     def mesh(self, resolution: int = 40) -> tuple[Array, Array, Array]:
         u = np.linspace(0.0, 2.0 * np.pi, resolution)
         v = np.linspace(0.0, 2.0 * np.pi, resolution)
-        uu, vv = np.meshgrid(u, v)
-        ring = self.major_radius + self.minor_radius * np.cos(vv)
-        return ring * np.cos(uu), ring * np.sin(uu), self.minor_radius * np.sin(vv)
+        x = self.point(*np.meshgrid(u, v))
+        return x[..., 0], x[..., 1], x[..., 2]
 
     def params(self) -> dict[str, float]:
         return {"major_radius": self.major_radius, "minor_radius": self.minor_radius}

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from reflex_envs.geometry import Superquadric, Torus
+
 SUPERQUADRIC_LATITUDES = 13
 """Latitude rings of a superquadric mesh, poles included (odd, so the equator is one)."""
 SUPERQUADRIC_LONGITUDES = 24
@@ -25,52 +27,32 @@ TORUS_RINGS_PER_SEGMENT = 3
 """Tube cross-sections per piece: both ends and the middle (which fills the outer bulge)."""
 
 
-def _signed_power(v: np.ndarray, e: float) -> np.ndarray:
-    return np.sign(v) * np.abs(v) ** e
-
-
 def superquadric_vertices(
-    axes: tuple[float, float, float],
-    e1: float,
-    e2: float,
+    shape: Superquadric,
     latitudes: int = SUPERQUADRIC_LATITUDES,
     longitudes: int = SUPERQUADRIC_LONGITUDES,
 ) -> np.ndarray:
-    """Surface points of the superquadric with semi-axes ``axes`` [m], exponents e1 (z), e2 (xy).
-
-    The parametrisation of :class:`reflex_envs.geometry.Superquadric`: x = a cos^e1(eta)
-    cos^e2(omega), y = b cos^e1(eta) sin^e2(omega), z = c sin^e1(eta), on ``latitudes`` evenly
-    spaced rings plus one :data:`SUPERQUADRIC_POLE_RING` from each pole. Each pole is one vertex;
-    shape ``(latitudes * longitudes + 2, 3)``.
-    """
-    a, b, c = axes
+    """Surface points of ``shape`` [m] (:meth:`Superquadric.point`) on ``latitudes`` evenly
+    spaced rings plus one :data:`SUPERQUADRIC_POLE_RING` from each pole, ``longitudes`` points
+    each. Each pole is one vertex; shape ``(latitudes * longitudes + 2, 3)``."""
+    c = shape.axes[2]
     near_pole = np.pi / 2 - SUPERQUADRIC_POLE_RING
     eta = np.concatenate(
         [[-near_pole], np.linspace(-np.pi / 2, np.pi / 2, latitudes)[1:-1], [near_pole]]
     )
     omega = np.arange(longitudes) * (2.0 * np.pi / longitudes)
-    ee, ww = np.meshgrid(eta, omega, indexing="ij")
-    ring = _signed_power(np.cos(ee), e1)
-    sides = np.stack(
-        [
-            a * ring * _signed_power(np.cos(ww), e2),
-            b * ring * _signed_power(np.sin(ww), e2),
-            c * _signed_power(np.sin(ee), e1),
-        ],
-        axis=-1,
-    ).reshape(-1, 3)
+    sides = shape.point(*np.meshgrid(eta, omega, indexing="ij")).reshape(-1, 3)
     poles = np.array([[0.0, 0.0, -c], [0.0, 0.0, c]])
     return np.concatenate([poles[:1], sides, poles[1:]])
 
 
 def torus_piece_vertices(
-    major_radius: float,
-    minor_radius: float,
+    shape: Torus,
     segments: int = TORUS_SEGMENTS,
     tube_vertices: int = TORUS_TUBE_VERTICES,
     rings_per_segment: int = TORUS_RINGS_PER_SEGMENT,
 ) -> list[np.ndarray]:
-    """Vertices of each convex piece of the torus about z with radii R, r [m], object frame.
+    """Vertices [m] of each convex piece of the torus ``shape`` (:meth:`Torus.point`).
 
     Piece k spans the ring angles [2 pi k / segments, 2 pi (k + 1) / segments]; neighbours share
     their end cross-sections, so the pieces close the ring without gaps. The hole keeps an inner
@@ -78,12 +60,8 @@ def torus_piece_vertices(
     tube_vertices, 3)``.
     """
     v = np.arange(tube_vertices) * (2.0 * np.pi / tube_vertices)
-    radial = major_radius + minor_radius * np.cos(v)
-    height = minor_radius * np.sin(v)
     pieces = []
     for k in range(segments):
         u = (k + np.linspace(0.0, 1.0, rings_per_segment)) * (2.0 * np.pi / segments)
-        uu, rr = np.meshgrid(u, radial, indexing="ij")
-        zz = np.broadcast_to(height, uu.shape)
-        pieces.append(np.stack([rr * np.cos(uu), rr * np.sin(uu), zz], axis=-1).reshape(-1, 3))
+        pieces.append(shape.point(*np.meshgrid(u, v, indexing="ij")).reshape(-1, 3))
     return pieces

@@ -15,23 +15,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property, singledispatch
 
 import mujoco
 import numpy as np
 
+from reflex_envs.geometry import SOLIDS, Box, Cylinder, Ellipsoid, Solid, Superquadric, Torus
 from reflex_envs.sim.meshes import superquadric_vertices, torus_piece_vertices
 
-FAMILIES = ("box", "cylinder", "ellipsoid", "superquadric", "torus")
+FAMILIES = tuple(SOLIDS)
 """Object families: the paper's three (Sec. IV-C) and the procedural two of its Table I."""
 PAPER_FAMILIES = ("box", "cylinder", "ellipsoid")
 """The families of the paper's simulation study, five sizes each in :data:`PAPER_OBJECTS`."""
-SIZE_NAMES: dict[str, tuple[str, ...]] = {
-    "box": ("hx", "hy", "hz"),
-    "cylinder": ("radius", "half_height"),
-    "ellipsoid": ("a", "b", "c"),
-    "superquadric": ("a", "b", "c"),
-    "torus": ("major_radius", "minor_radius"),
-}
+SIZE_NAMES: dict[str, tuple[str, ...]] = {family: cls.SIZE_NAMES for family, cls in SOLIDS.items()}
 """Meaning of ``ObjectSpec.size`` per family, all in metres along the object frame: box half
 extents along x, y, z; cylinder radius and half height (axis z); ellipsoid and superquadric
 semi-axes along x, y, z; torus major radius (tube centre line, in the xy plane) and minor radius
@@ -162,15 +158,20 @@ class ObjectSpec:
         if narrow <= MIN_GRASP_WIDTH:
             raise ValueError(
                 f"{self.name}: narrowest horizontal width {narrow * 1e3:.1f} mm, set by "
-                f"{_width_culprit(self, widest=False)}, must exceed "
+                f"{self.shape.width_culprit(widest=False)}, must exceed "
                 f"MIN_GRASP_WIDTH = {MIN_GRASP_WIDTH * 1e3:.0f} mm"
             )
         if wide >= MAX_GRASP_WIDTH:
             raise ValueError(
                 f"{self.name}: widest horizontal width {wide * 1e3:.1f} mm, set by "
-                f"{_width_culprit(self, widest=True)}, must stay below "
+                f"{self.shape.width_culprit(widest=True)}, must stay below "
                 f"MAX_GRASP_WIDTH = {MAX_GRASP_WIDTH * 1e3:.0f} mm (open fingertip gap)"
             )
+
+    @cached_property
+    def shape(self) -> Solid:
+        """The family's shape model (:data:`reflex_envs.geometry.SOLIDS`) of this size."""
+        return SOLIDS[self.family].from_size(self.size, self.exponents)
 
     def support(self, direction: np.ndarray | tuple[float, float, float]) -> float | np.ndarray:
         """Farthest extent [m] of the object from its centre along ``direction`` (object frame).
@@ -182,7 +183,7 @@ class ObjectSpec:
         """
         d = np.asarray(direction, dtype=float)
         unit = np.atleast_2d(d) / np.linalg.norm(np.atleast_2d(d), axis=1, keepdims=True)
-        values = _support(self, unit)
+        values = self.shape.support(unit)
         return float(values[0]) if d.ndim == 1 else values
 
     def width(self, direction: np.ndarray | tuple[float, float, float]) -> float | np.ndarray:
@@ -192,7 +193,7 @@ class ObjectSpec:
     def horizontal_width_range(self) -> tuple[float, float]:
         """(narrowest, widest) width [m] across the horizontal directions of the object frame."""
         yaw = np.linspace(0.0, np.pi / 2, _YAW_SAMPLES)
-        widths = 2.0 * _support(self, np.stack([np.cos(yaw), np.sin(yaw), 0.0 * yaw], axis=1))
+        widths = 2.0 * self.shape.support(np.stack([np.cos(yaw), np.sin(yaw), 0.0 * yaw], axis=1))
         return float(widths.min()), float(widths.max())
 
     @property
@@ -203,7 +204,7 @@ class ObjectSpec:
     @property
     def volume(self) -> float:
         """Volume [m^3] of the analytic shape."""
-        return _volume(self.family, self.size, self.exponents)
+        return self.shape.volume
 
     @property
     def density(self) -> float:
@@ -216,73 +217,6 @@ def _float_tuple(values: object, what: str) -> tuple[float, ...]:
         return tuple(float(v) for v in np.ravel(np.asarray(values, dtype=float)))
     except (TypeError, ValueError):
         raise ValueError(f"{what} must be numbers, got {values!r}") from None
-
-
-def _lp_norm(x: np.ndarray, p: float) -> np.ndarray:
-    """L_p norm along the last axis, scaled by the largest entry so large p cannot underflow."""
-    x = np.abs(x)
-    top = x.max(axis=-1)
-    safe = np.where(top > 0.0, top, 1.0)
-    return top * (((x / safe[..., None]) ** p).sum(axis=-1)) ** (1.0 / p)
-
-
-def _support(obj: ObjectSpec, d: np.ndarray) -> np.ndarray:
-    """Support function of ``obj`` [m] at unit directions ``d`` (N, 3), object frame."""
-    s = obj.size
-    horizontal = np.hypot(d[:, 0], d[:, 1])
-    if obj.family == "box":
-        return np.abs(d) @ np.asarray(s)
-    if obj.family == "cylinder":
-        return s[0] * horizontal + s[1] * np.abs(d[:, 2])
-    if obj.family == "ellipsoid":
-        return np.linalg.norm(d * np.asarray(s), axis=1)
-    if obj.family == "torus":
-        return s[0] * horizontal + s[1]
-    # Superquadric: the gauge is a nested norm ||(||(x/a, y/b)||_p, z/c)||_q with p = 2/e2 and
-    # q = 2/e1; its support function is the dual nested norm with the conjugate exponents.
-    e1, e2 = obj.exponents
-    scaled = d * np.asarray(s)
-    xy = _lp_norm(scaled[:, :2], 2.0 / (2.0 - e2))
-    return _lp_norm(np.stack([xy, scaled[:, 2]], axis=1), 2.0 / (2.0 - e1))
-
-
-def _volume(family: str, size: tuple[float, ...], exponents: tuple[float, float] | None) -> float:
-    """Volume [m^3] of the analytic shape of ``family`` with ``size`` [m]."""
-    if family == "box":
-        return 8.0 * size[0] * size[1] * size[2]
-    if family == "cylinder":
-        return 2.0 * math.pi * size[0] ** 2 * size[1]
-    if family == "ellipsoid":
-        return 4.0 / 3.0 * math.pi * size[0] * size[1] * size[2]
-    if family == "torus":
-        return 2.0 * math.pi**2 * size[0] * size[1] ** 2
-    # Superquadric (Jaklic et al., "Segmentation and Recovery of Superquadrics", 2000):
-    # V = 2 a b c e1 e2 B(e1/2 + 1, e1) B(e2/2, e2/2).
-    e1, e2 = exponents
-    return (
-        2.0 * size[0] * size[1] * size[2] * e1 * e2 * _beta(e1 / 2 + 1, e1) * _beta(e2 / 2, e2 / 2)
-    )
-
-
-def _beta(x: float, y: float) -> float:
-    return math.gamma(x) * math.gamma(y) / math.gamma(x + y)
-
-
-def _width_culprit(obj: ObjectSpec, widest: bool) -> str:
-    """Which size parameters set the narrowest or widest horizontal width, for error messages."""
-    s = obj.size
-    if obj.family == "cylinder":
-        return f"radius = {s[0]} m"
-    if obj.family == "torus":
-        return f"major_radius + minor_radius = {s[0] + s[1]:.4g} m (outer radius)"
-    x, y = SIZE_NAMES[obj.family][:2]
-    if obj.family == "box" and widest:
-        return f"{x} = {s[0]} m and {y} = {s[1]} m (the diagonal)"
-    pick = max if widest else min
-    key, value = pick(((x, s[0]), (y, s[1])), key=lambda kv: kv[1])
-    if obj.family == "superquadric":
-        return f"{key} = {value} m with e2 = {obj.exponents[1]}"
-    return f"{key} = {value} m"
 
 
 def _paper(
@@ -365,7 +299,7 @@ def random_object(family: str, rng: np.random.Generator) -> ObjectSpec:
     return ObjectSpec(
         family,
         size,
-        mass=density * _volume(family, size, exponents),
+        mass=density * SOLIDS[family].from_size(size, exponents).volume,
         friction=(sliding, TORSIONAL_FRICTION, ROLLING_FRICTION),
         exponents=exponents,
         name=f"random_{family}",
@@ -392,7 +326,7 @@ def add_object(
     )
     body.add_freejoint(name=OBJECT_JOINT)
     body.add_site(name=OBJECT_CENTER_SITE, size=[0.003, 0.003, 0.003], rgba=[1.0, 0.2, 0.2, 1.0])
-    shapes = _geom_shapes(obj)
+    shapes = geom_shapes(obj.shape)
     for i, (geom_type, size, mesh_vertices) in enumerate(shapes):
         geom = body.add_geom(
             name=f"{OBJECT_BODY}_geom{i}",
@@ -413,18 +347,36 @@ def add_object(
     return OBJECT_BODY
 
 
-def _geom_shapes(
-    obj: ObjectSpec,
-) -> list[tuple[mujoco.mjtGeom, list[float], np.ndarray | None]]:
-    """(geom type, primitive size, mesh vertices or None) of each geom of ``obj``."""
-    s = obj.size
-    if obj.family == "box":
-        return [(mujoco.mjtGeom.mjGEOM_BOX, list(s), None)]
-    if obj.family == "cylinder":
-        return [(mujoco.mjtGeom.mjGEOM_CYLINDER, [s[0], s[1], 0.0], None)]
-    if obj.family == "ellipsoid":
-        return [(mujoco.mjtGeom.mjGEOM_ELLIPSOID, list(s), None)]
-    if obj.family == "superquadric":
-        vertices = superquadric_vertices(s, *obj.exponents)
-        return [(mujoco.mjtGeom.mjGEOM_MESH, [], vertices)]
-    return [(mujoco.mjtGeom.mjGEOM_MESH, [], piece) for piece in torus_piece_vertices(*s)]
+GeomShape = tuple[mujoco.mjtGeom, list[float], np.ndarray | None]
+"""(geom type, primitive size, mesh vertices or None) of one geom."""
+
+
+@singledispatch
+def geom_shapes(shape: Solid) -> list[GeomShape]:
+    """The MuJoCo geoms of ``shape``, one :data:`GeomShape` each."""
+    raise TypeError(f"no MuJoCo geoms for {type(shape).__name__}")
+
+
+@geom_shapes.register
+def _(shape: Box) -> list[GeomShape]:
+    return [(mujoco.mjtGeom.mjGEOM_BOX, list(shape.size), None)]
+
+
+@geom_shapes.register
+def _(shape: Cylinder) -> list[GeomShape]:
+    return [(mujoco.mjtGeom.mjGEOM_CYLINDER, [shape.radius, shape.half_height, 0.0], None)]
+
+
+@geom_shapes.register
+def _(shape: Ellipsoid) -> list[GeomShape]:
+    return [(mujoco.mjtGeom.mjGEOM_ELLIPSOID, list(shape.size), None)]
+
+
+@geom_shapes.register
+def _(shape: Superquadric) -> list[GeomShape]:
+    return [(mujoco.mjtGeom.mjGEOM_MESH, [], superquadric_vertices(shape))]
+
+
+@geom_shapes.register
+def _(shape: Torus) -> list[GeomShape]:
+    return [(mujoco.mjtGeom.mjGEOM_MESH, [], piece) for piece in torus_piece_vertices(shape)]
