@@ -84,6 +84,22 @@ def test_no_import_or_string_in_reflex_envs_names_policies() -> None:
     assert not offenders, offenders
 
 
+CORE = ("envs", "sim", "control", "sensors", "geometry", "hardware")
+"""Subpackages below the benchmark and training layers."""
+
+
+def test_core_never_imports_the_benchmark_or_training_layer() -> None:
+    upper = ("reflex_envs.benchmarking", "reflex_envs.training")
+    offenders = []
+    for sub in CORE:
+        for path in sorted((ROOT / "reflex_envs" / sub).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                for name in _module_names(node):
+                    if name.startswith(upper):
+                        offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}: {name!r}")
+    assert not offenders, offenders
+
+
 def test_our_named_policies_are_entry_points() -> None:
     from policies import learned
 

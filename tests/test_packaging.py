@@ -75,3 +75,6 @@ def test_wheel_ships_packages_and_assets(tmp_path: Path) -> None:
     missing = sorted(required - names)
     assert not missing, f"missing from {wheel.name}: {missing}"
     assert not any(n.startswith(("tests/", "scripts/")) for n in names)
+    (entry_points,) = [n for n in names if n.endswith(".dist-info/entry_points.txt")]
+    declared = zipfile.ZipFile(wheel).read(entry_points).decode()
+    assert "[reflex_envs.policies]" in declared and "cfgd = policies.registry:cfgd" in declared
