@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 from reflex_envs.evaluation import Policy
-from reflex_envs.learned import load_file
 
 ENTRY_POINT_GROUP = "reflex_envs.policies"
 """The entry-point group of named policies (each a factory ``() -> Policy``)."""
@@ -128,6 +127,8 @@ def _load_sb3(spec: str) -> Policy:
     if not Path(path).is_file():
         raise PolicySpecError(f"policy {spec!r}: no such file {path!r}")
     if Path(path).with_suffix(".json").is_file():
+        from reflex_envs.learned import load_file  # the training wrappers: the controller's QP
+
         return load_file(path)
     try:
         sb3 = importlib.import_module("stable_baselines3")

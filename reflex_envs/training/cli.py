@@ -33,6 +33,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from reflex_envs.learned import save
 from reflex_envs.training.config import parse_args as _parse_args
 from reflex_envs.training.evaluate import baseline, evaluate, format_results, load_model, plot_curve
 
@@ -82,8 +83,6 @@ def main(argv: list[str] | None = None) -> int:
         }
         print(format_results(run["final"]))
     if not args.evaluate:
-        from reflex_envs.learned import save
-
         save(policy.model, out / "model.zip", run)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
