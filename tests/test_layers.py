@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from reflex_envs.benchmarking import PolicySpecError, resolve_policy
+from reflex_envs.benchmarking import PolicySpecError, policy_specs, resolve_policy
 from reflex_envs.benchmarking.policy_specs import ENTRY_POINT_GROUP, named_policies
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,6 +114,14 @@ def test_our_named_policies_are_entry_points() -> None:
 def test_unknown_name_lists_the_entry_points() -> None:
     with pytest.raises(PolicySpecError, match=r"valid: .*cfgd.*close25.*vanilla.*MODULE:ATTR"):
         resolve_policy("no_such_policy")
+
+
+def test_without_installed_metadata_the_error_says_what_to_install(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(policy_specs, "entry_points", lambda group: [])
+    with pytest.raises(PolicySpecError, match=r"valid: PATH.zip.*install reflex-envs"):
+        resolve_policy("cfgd")
 
 
 def test_third_party_entry_point_runs_in_the_benchmark_by_name(tmp_path: Path) -> None:

@@ -91,7 +91,13 @@ def resolve_policy(spec: str) -> Policy:
         return _load_sb3(spec)
     if ":" in spec:
         return _instantiate(_import(spec, spec), {}, spec)
-    raise PolicySpecError(f"unknown policy {spec!r}; valid: {', '.join(valid_specs())}")
+    message = f"unknown policy {spec!r}; valid: {', '.join(valid_specs())}"
+    if not named:
+        message += (
+            f" (no installed package declares the entry-point group {ENTRY_POINT_GROUP!r}: "
+            "install reflex-envs, e.g. pip install -e ., for its named policies)"
+        )
+    raise PolicySpecError(message)
 
 
 def _import(entry_point: str, spec: str) -> Any:
