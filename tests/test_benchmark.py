@@ -21,6 +21,7 @@ from reflex_envs.benchmarking import (
     format_table,
     iqr,
     median,
+    policy_specs,
     register_policy,
     resolve_policy,
     results_json,
@@ -28,7 +29,7 @@ from reflex_envs.benchmarking import (
     summarize,
 )
 from reflex_envs.benchmarking import frames as frames_module
-from reflex_envs.benchmarking.policy_specs import POLICY_REGISTRY
+from reflex_envs.envs.grasp_interface import N_JOINTS, encode_action, in_contact
 
 ROOT = Path(__file__).resolve().parents[1]
 HERE = Path(__file__).resolve().parent
@@ -55,12 +56,11 @@ class CurlPolicy:
         """Stateless; here for the Policy contract."""
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        action = np.zeros(16, dtype=np.float32)
-        if np.all(observation["tactile_prob"] > 0.5):
-            action[15] = 1.0
-        else:
-            action[[8, 9, 12, 13]] = 0.15
-        return action, state
+        if np.all(in_contact(observation["tactile_prob"])):
+            return encode_action(np.zeros(N_JOINTS), lift=True), state
+        fractions = np.zeros(N_JOINTS)
+        fractions[[8, 9, 12, 13]] = 0.15
+        return encode_action(fractions, lift=False), state
 
 
 def _record(policy="p", family="box", success=True, angle=10.0, time_s=1.0, disp=0.01):
@@ -149,7 +149,7 @@ def test_format_outcomes_splits_lift_tests_into_held_and_dropped() -> None:
 
 # ------------------------------------------------------------------ policy specs
 def test_unknown_spec_lists_the_valid_ones() -> None:
-    with pytest.raises(PolicySpecError, match="valid: vanilla, pgd, cfgd.*PATH.zip"):
+    with pytest.raises(PolicySpecError, match="valid: .*cfgd.*pgd.*vanilla.*PATH.zip"):
         resolve_policy("not-a-policy")
 
 
@@ -170,9 +170,11 @@ def test_bad_specs_raise_domain_errors(spec: str, message: str) -> None:
 def test_module_attr_spec_and_registered_plugin_resolve(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.syspath_prepend(str(HERE))
     assert isinstance(resolve_policy(SCRIPTED), CurlPolicy)
-    monkeypatch.setitem(POLICY_REGISTRY, "curl", POLICY_REGISTRY["vanilla"])
+    monkeypatch.setattr(policy_specs, "POLICY_REGISTRY", {})
     register_policy("curl", SCRIPTED)
     assert isinstance(resolve_policy("curl"), CurlPolicy)
+    register_policy("cfgd", SCRIPTED)  # shadows the entry point in this process
+    assert isinstance(resolve_policy("cfgd"), CurlPolicy)
     with pytest.raises(ValueError, match="module:attr"):
         register_policy("curl", "no-colon")
 
@@ -261,7 +263,8 @@ def test_benchmark_script_smoke(tmp_path: Path) -> None:
 
 def test_benchmark_script_rejects_unknown_policy() -> None:
     done = _run_script("scripts/benchmark.py", "--smoke", "--policies", "nope")
-    assert done.returncode == 2 and "valid: vanilla, pgd, cfgd" in done.stderr
+    assert done.returncode == 2 and "valid: " in done.stderr
+    assert {"vanilla", "pgd", "cfgd", "close25"} <= set(done.stderr.split("valid: ")[1].split(", "))
 
 
 def test_record_video_script_smoke(tmp_path: Path) -> None:
