@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import msgpack
+import msgspec
 import numpy as np
 import pytest
 
@@ -27,11 +28,11 @@ RNG = np.random.default_rng(7)
 def _state(outcome: EpisodeOutcome | None = None) -> StateMessage:
     reading = TactileReading(RNG.uniform(0, 1, 2), RNG.normal(size=(2, 3)), RNG.normal(size=(2, 3)))
     robot = RobotState(RNG.normal(size=15), RNG.normal(size=15), reading, 123, True, outcome)
-    return StateMessage("s1", 4, "enabled", False, 2, 3, robot)
+    return StateMessage("s1", 4, "enabled", False, 2, 3, "c1", robot)
 
 
 def _command(**changes: object) -> CommandMessage:
-    fields = {"session": "s1", "client": 1, "seq": 5, "state_seq": 4, "qdot": np.arange(15.0)}
+    fields = {"session": "s1", "client": "c1", "seq": 5, "state_seq": 4, "qdot": np.arange(15.0)}
     return CommandMessage(**{**fields, **changes})
 
 
@@ -40,7 +41,11 @@ def _raw(wire: dict) -> bytes:
 
 
 def _wire(message) -> dict:
-    return {"v": PROTOCOL_VERSION, "type": message.TYPE, **message.to_wire()}
+    return msgspec.to_builtins(message.to_wire())
+
+
+def _request(op: str, args: dict | None = None) -> Request:
+    return Request(3, op, "s1", "c1", 7, args)
 
 
 def test_state_round_trip_keeps_every_field() -> None:
@@ -51,6 +56,7 @@ def test_state_round_trip_keeps_every_field() -> None:
         assert (got.session, got.seq, got.mode, got.holding, got.episode, got.cmd_state_seq) == (
             "s1", 4, "enabled", False, 2, 3,
         )  # fmt: skip
+        assert got.controller == "c1"
         np.testing.assert_array_equal(got.robot.qpos, sent.robot.qpos)
         np.testing.assert_array_equal(got.robot.tactile.point, sent.robot.tactile.point)
         np.testing.assert_array_equal(got.robot.tactile.force, sent.robot.tactile.force)
@@ -68,24 +74,37 @@ def test_command_request_reply_round_trip() -> None:
     command = codec.decode(codec.encode(_command(lift=True)), CommandMessage)
     np.testing.assert_array_equal(command.qdot, np.arange(15.0))
     assert command.lift and not command.hold
-    request = codec.decode(codec.encode(Request(3, "reset", {"seed": 9})), Request)
+    request = codec.decode(codec.encode(_request("reset", {"seed": 9})), Request)
     assert (request.id, request.op, request.args) == (3, "reset", {"seed": 9})
-    reply = codec.decode(codec.encode(Reply(3, "reset", True, None, "s1", "busy", 1, {})), Reply)
-    assert reply.ok and reply.mode == "busy"
+    assert (request.session, request.client, request.seq) == ("s1", "c1", 7)
+    assert codec.decode(codec.encode(_request("reset")), Request).args == {"seed": None}
+    reply = Reply(3, "reset", False, "busy: x", "busy", "s1", "busy", 1, {})
+    reply = codec.decode(codec.encode(reply), Reply)
+    assert not reply.ok and reply.mode == "busy" and reply.reason == "busy"
 
 
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ({"qdot": [0.0] * 14}, "shape"),
-        ({"qdot": [float("nan")] * 15}, "NaN"),
-        ({"qdot": "fast"}, "array"),
-        ({"qdot": ["a"] * 15}, "array"),
-        ({"seq": -1}, "integer"),
-        ({"seq": True}, "integer"),
-        ({"state_seq": 0}, "integer"),
-        ({"lift": 1}, "boolean"),
-        ({"session": "x" * 100}, "string"),
+        ({"qdot": [0.0] * 14}, r"length >= 15 - at `\$.qdot`"),
+        ({"qdot": [0.0] * 16}, r"length <= 15"),
+        ({"qdot": [float("nan")] * 15}, r"finite `float` \(not NaN or inf\) - at `\$.qdot\[0\]`"),
+        ({"qdot": [0.0] * 14 + [float("-inf")]}, r"finite .* at `\$.qdot\[14\]`"),
+        ({"qdot": "fast"}, "Expected `array`, got `str`"),
+        ({"qdot": ["0.1"] * 15}, "Expected `float`, got `str`"),
+        ({"qdot": [True] * 15}, "Expected `float`, got `bool`"),
+        ({"qdot": [None] * 15}, "Expected `float`, got `None`"),
+        ({"seq": -1}, r"`int` >= 1 - at `\$.seq`"),
+        ({"seq": True}, "Expected `int`, got `bool`"),
+        ({"seq": 1.0}, "Expected `int`, got `float`"),
+        ({"seq": "1"}, "Expected `int`, got `str`"),
+        ({"state_seq": 0}, r"`int` >= 1 - at `\$.state_seq`"),
+        ({"lift": 1}, "Expected `bool`, got `int`"),
+        ({"hold": None}, "Expected `bool`, got `None`"),
+        ({"session": "x" * 100}, "length <= 64"),
+        ({"client": ""}, "length >= 1"),
+        ({"client": 3}, "Expected `str`, got `int`"),
+        ({"speed": 1.0}, "unknown field `speed`"),
         ({"type": "state"}, "expected type"),
     ],
 )
@@ -99,17 +118,25 @@ def test_malformed_command_fields_are_rejected(change: dict, message: str) -> No
 def test_missing_field_garbage_and_non_map_are_malformed() -> None:
     wire = _wire(_command())
     del wire["hold"]
-    for frame in (_raw(wire), b"\xc1garbage", _raw([1, 2, 3]), b""):
+    with pytest.raises(ProtocolError, match="missing required field `hold`"):
+        Codec().decode(_raw(wire), CommandMessage)
+    for frame in (_raw(wire), b"\xc1garbage", _raw([1, 2, 3]), b"", _raw(wire) + b"\x00"):
         with pytest.raises(ProtocolError) as error:
             Codec().decode(frame, CommandMessage)
         assert error.value.reason == "malformed"
 
 
 def test_wrong_version_and_oversized_frames_are_rejected() -> None:
-    wire = {**_wire(_command()), "v": PROTOCOL_VERSION + 1}
-    with pytest.raises(ProtocolError, match="version") as error:
+    v = PROTOCOL_VERSION
+    for version in (v + 1, v - 1, None, True, float(v), str(v)):
+        wire = {**_wire(_command()), "v": version}
+        with pytest.raises(ProtocolError, match="version") as error:
+            Codec().decode(_raw(wire), CommandMessage)
+        assert error.value.reason == "wrong_version"
+    wire = _wire(_command())
+    del wire["v"]
+    with pytest.raises(ProtocolError, match="version"):
         Codec().decode(_raw(wire), CommandMessage)
-    assert error.value.reason == "wrong_version"
     with pytest.raises(ProtocolError) as error:
         Codec().decode(b"\x00" * (MAX_MESSAGE_BYTES + 1), CommandMessage)
     assert error.value.reason == "oversized"
@@ -118,24 +145,26 @@ def test_wrong_version_and_oversized_frames_are_rejected() -> None:
 def test_request_arguments_are_checked() -> None:
     codec = Codec()
     bad = [
-        Request(1, "launch"),
-        Request(1, "reset", {"seed": -3}),
-        Request(1, "reset", {"speed": 1}),
-        Request(1, "enable", {"seed": 1}),
-        Request(1, "status", {"clear_stats": "yes"}),
+        (_request("launch"), "Invalid enum value 'launch'"),
+        (_request("reset", {"seed": -3}), ">= 0"),
+        (_request("reset", {"seed": True}), "got `bool`"),
+        (_request("reset", {"speed": 1}), "unknown field `speed`"),
+        (_request("enable", {"seed": 1}), "unknown field `seed`"),
+        (_request("status", {"clear_stats": "yes"}), "Expected `bool`, got `str`"),
+        (Request(1, "hello", "s1", "c1", 0), ">= 1"),
     ]
-    for request in bad:
-        with pytest.raises(ProtocolError):
+    for request, message in bad:
+        with pytest.raises(ProtocolError, match=message):
             codec.decode(_raw(_wire(request)), Request)
-    assert codec.decode(codec.encode(Request(1, "reset", {"seed": None})), Request).args == {
-        "seed": None
-    }
+    wire = _wire(_request("status"))
+    del wire["args"]  # optional: every argument takes its default
+    assert codec.decode(_raw(wire), Request).args == {"clear_stats": False}
 
 
 def test_metrics_must_be_short_scalars() -> None:
     wire = _wire(_state(EpisodeOutcome(True, False, {"ok": True})))
     wire["outcome"]["metrics"] = {"trace": [1.0, 2.0]}
-    with pytest.raises(ProtocolError, match="scalar"):
+    with pytest.raises(ProtocolError, match="Expected `bool | int | float | str | null`"):
         Codec().decode(_raw(wire), StateMessage)
 
 

@@ -9,6 +9,7 @@ import time
 from collections.abc import Iterator
 
 import msgpack
+import msgspec
 import numpy as np
 import pytest
 import zmq
@@ -135,7 +136,7 @@ def test_binds_loopback_and_needs_a_key_elsewhere(driver: RecordingDriver) -> No
 
 def test_hello_reports_the_robot_and_version(client: RobotClient) -> None:
     info = client.server_info
-    assert info["protocol"] == 1 and info["driver"] == "kinematic" and info["rate_hz"] == 200.0
+    assert info["protocol"] == 2 and info["driver"] == "kinematic" and info["rate_hz"] == 200.0
     assert len(info["joints"]) == 15 and info["watchdog_s"] == 0.05
     state = client.wait_state()
     assert state.mode == "disabled" and state.holding
@@ -209,8 +210,8 @@ def test_bad_messages_are_rejected_counted_and_survived(
     client.enable()
     state = client.wait_state()
     codec = Codec()
-    good = CommandMessage(server.session, 1, 1, state.seq, np.zeros(15))
-    wire = {"v": 1, "type": "command", **good.to_wire()}
+    good = CommandMessage(server.session, client.client_id, 1, state.seq, np.zeros(15))
+    wire = msgspec.structs.asdict(good.to_wire())
 
     def packed(**changes: object) -> bytes:
         return msgpack.packb({**wire, **changes})
@@ -221,35 +222,41 @@ def test_bad_messages_are_rejected_counted_and_survived(
         packed(v=99),
         packed(qdot=[1.0] * 3),
         packed(qdot=[float("inf")] * 15),
+        packed(qdot=[True] * 15),
+        packed(qdot=["0.1"] * 15),
         packed(session="someone-else"),
-        packed(client=7),
+        packed(client="intruder"),
     ]
     _push(server.endpoint, frames)
-    assert _until(lambda: server.counters["rejected_wrong_session"] == 1)
+    assert _until(lambda: server.counters["rejected_wrong_session"] == 1), server.counters
     # Stale by age: a command answering a state older than the watchdog.
     old = client.wait_state(state.seq + 12)
     client.send_command(np.zeros(15), state.seq)
-    # Stale by order: once command #1000 is applied, the client's lower numbers are not.
+    # Replayed: once command #1000 is applied, the client's lower numbers are not.
     fresh = client.wait_state(old.seq)
-    newer = CommandMessage(server.session, 1, 1000, fresh.seq, np.zeros(15))
+    newer = CommandMessage(server.session, client.client_id, 1000, fresh.seq, np.zeros(15))
     _push(server.endpoint, [codec.encode(newer)])
     assert _until(lambda: server.counters["commands_accepted"] == 1)
     client.send_command(np.zeros(15), client.wait_state(fresh.seq).seq)
     reply = _raw_request(server.endpoint, b"\x92garbage")
-    assert not reply["ok"] and "malformed" in reply["error"] and reply["v"] == 1
-    reply = _raw_request(server.endpoint, msgpack.packb({"v": 2, "type": "request", "id": 1}))
+    assert not reply["ok"] and "malformed" in reply["error"] and reply["v"] == 2
+    reply = _raw_request(server.endpoint, msgpack.packb({"v": 1, "type": "request", "id": 1}))
     assert not reply["ok"] and "version" in reply["error"]
     counters = client.status()["counters"]
-    assert counters["rejected_malformed"] == 4
+    assert counters["rejected_malformed"] == 6
     assert counters["rejected_oversized"] == 1
     assert counters["rejected_wrong_version"] == 2
     assert counters["rejected_wrong_session"] == 1
     assert counters["rejected_not_controller"] == 1
-    assert counters["rejected_stale"] == 2
-    # Still serving: states flow and a client's good commands are applied.
-    client.hello()
-    _stream(client, np.full(15, 0.1), 0.05)
-    assert client.wait_state().robot.qvel[0] == pytest.approx(0.1)
+    assert counters["rejected_stale"] == 1
+    assert counters["rejected_replayed"] == 1
+    # Still serving: states flow and a new client's good commands are applied (this client's
+    # seqs stay below the injected #1000 for the rest of the session: replays).
+    with RobotClient(server.endpoint) as fresh:
+        fresh.hello()
+        fresh.enable()
+        _stream(fresh, np.full(15, 0.1), 0.05)
+        assert fresh.wait_state().robot.qvel[0] == pytest.approx(0.1)
 
 
 def test_dead_server_raises_within_one_second(driver: RecordingDriver) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import secrets
 import time
 from collections import Counter
 from typing import Any
@@ -9,7 +10,17 @@ from typing import Any
 import numpy as np
 
 from reflex_envs.hardware.errors import ProtocolError, RobotCommandError, RobotConnectionError
-from reflex_envs.hardware.protocol import Codec, CommandMessage, Reply, Request, StateMessage
+from reflex_envs.hardware.protocol import (
+    Codec,
+    CommandMessage,
+    HelloData,
+    OperationData,
+    Reply,
+    Request,
+    StateMessage,
+    StatusData,
+    reply_data,
+)
 from reflex_envs.hardware.transport import DEFAULT_ENDPOINT, ClientSockets, Endpoints, single_frame
 
 _POLL_INTERVAL_S = 0.01
@@ -60,18 +71,28 @@ class RobotClient:
         """The server's episode count, as of the last reply."""
         self.counters: Counter[str] = Counter()
         """States dropped as invalid (``rejected_<reason>``) and commands not sent."""
-        self._client = 0
+        self.client_id = secrets.token_hex(8)
+        """This client's id: sent with every request and command, and in each state as the
+        ``controller`` once this client's hello has taken control."""
+        self._hello_seq: int | None = None
+        self._seq = 0
         self._cmd_seq = 0
         self._request_id = 0
 
     # ------------------------------------------------------------------ control
     def hello(self) -> dict[str, Any]:
-        """Connect: adopt the server's session and take control. Returns :attr:`server_info`."""
-        self.session = None
+        """Connect: adopt the server's session and take control. Returns :attr:`server_info`.
+
+        A hello for a session the server does not have (the first one, or after a restart) is
+        refused with the server's session in the reply (``wrong_session``, no effect); the hello
+        is then sent again bound to it.
+        """
+        self._hello_seq = None
         reply = self._request("hello")
-        self.session = reply.session
-        self._client = _data(reply, "client", int)
-        self._cmd_seq = 0
+        hello = reply_data(reply, HelloData)
+        if hello.client != self.client_id:
+            raise ProtocolError("malformed", f"hello reply for client {hello.client!r}")
+        self._hello_seq = hello.seq
         self.server_info = reply.data
         return reply.data
 
@@ -102,15 +123,31 @@ class RobotClient:
         ``clear_stats`` clears the server's counters and latency samples after this reply.
         """
         reply = self._request("status", {"clear_stats": clear_stats})
+        reply_data(reply, StatusData)
         return {"mode": reply.mode, "episode": reply.episode, **reply.data}
+
+    def displaced(self, state: StateMessage) -> str | None:
+        """Why this client no longer controls the robot, as of ``state`` (None: it does).
+
+        States sampled before this client's hello was served are not judged.
+        """
+        if self._hello_seq is None or state.seq <= self._hello_seq:
+            return None
+        if state.controller == self.client_id:
+            return None
+        return (
+            f"control of the robot at {self.endpoints} was taken by client "
+            f"{state.controller!r} (this client is {self.client_id!r}); its commands are "
+            "refused: call hello() (env.reset()) to take control back"
+        )
 
     def _request(self, op: str, args: dict[str, Any] | None = None) -> Reply:
         if self.session is None and op != "hello":
             raise RuntimeError("call hello() before other requests")
-        self._request_id += 1
-        frame = self._codec.encode(Request(self._request_id, op, args or {}))
-        parts = self._sockets.request(frame, self.timeout_s)
-        reply = self._codec.decode(single_frame(parts), Reply)
+        reply = self._exchange(op, args)
+        if op == "hello" and reply.reason == "wrong_session":
+            self.session = reply.session  # learnt from the refusal; the request had no effect
+            reply = self._exchange(op, args)
         self._check_session(reply.session)
         if not reply.ok:
             raise RobotCommandError(f"{op} refused by the robot server: {reply.error}")
@@ -119,17 +156,26 @@ class RobotClient:
         self.episode = reply.episode
         return reply
 
+    def _exchange(self, op: str, args: dict[str, Any] | None) -> Reply:
+        """One request bound to the known session (or "") and the next seq; the reply."""
+        self._request_id += 1
+        self._seq += 1
+        request = Request(
+            self._request_id, op, self.session or "", self.client_id, self._seq, args
+        )
+        parts = self._sockets.request(self._codec.encode(request), self.timeout_s)
+        return self._codec.decode(single_frame(parts), Reply)
+
     def _operate(self, op: str, args: dict[str, Any]) -> dict[str, Any]:
         """Start a home or reset and poll status until it has finished."""
-        op_id = _data(self._request(op, args), "op_id", int)
+        op_id = reply_data(self._request(op, args), OperationData).op_id
         deadline = time.monotonic() + self.busy_timeout_s
         while True:
-            status = self._request("status")
-            if _data(status, "op_done", int) >= op_id:
-                error = status.data.get("op_error")
-                if error is not None:
-                    raise RobotCommandError(f"{op} failed on the robot server: {error}")
-                return _data(status, "op_result", dict)
+            status = reply_data(self._request("status"), StatusData)
+            if status.op_done >= op_id:
+                if status.op_error is not None:
+                    raise RobotCommandError(f"{op} failed on the robot server: {status.op_error}")
+                return dict(status.op_result)
             if time.monotonic() > deadline:
                 raise RobotCommandError(f"{op} did not finish within {self.busy_timeout_s:g} s")
             time.sleep(_POLL_INTERVAL_S)
@@ -154,7 +200,7 @@ class RobotClient:
         self._cmd_seq += 1
         command = CommandMessage(
             session=self.session,
-            client=self._client,
+            client=self.client_id,
             seq=self._cmd_seq,
             state_seq=state_seq,
             qdot=np.asarray(qdot, dtype=np.float64),
@@ -200,10 +246,3 @@ class RobotClient:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-
-def _data(reply: Reply, key: str, kind: type) -> Any:
-    """``reply.data[key]``, checked to be a ``kind``; ProtocolError otherwise."""
-    value = reply.data.get(key)
-    if not isinstance(value, kind) or isinstance(value, bool) is not (kind is bool):
-        raise ProtocolError("malformed", f"{reply.op} reply: {key!r} must be a {kind.__name__}")
-    return value

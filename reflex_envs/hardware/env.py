@@ -39,8 +39,11 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     Termination and metrics are whatever the driver reports: ``terminated`` / ``truncated``
     from its episode outcome (the sim server: the lift test and the Grasp time limit), merged
     with its metrics (the sim server: ``is_success`` and the lift metrics; a real robot may
-    report none). The env also truncates after ``max_episode_seconds`` of steps and when the
-    server stops accepting commands (e-stop, disabled; ``info["robot_mode"]``). Reward is 0:
+    report none). The env also truncates after ``max_episode_seconds`` of steps, when the
+    server stops accepting commands (e-stop, disabled; ``info["robot_mode"]``) and, at the first
+    state that names another controller, when another client's hello has taken control
+    (``info["robot_error"]`` says so; a further step raises it as
+    :class:`~reflex_envs.hardware.errors.RobotConnectionError`). Reward is 0:
     the privileged state that shapes the sim reward does not exist on a robot.
 
     ``info`` each step: ``seq``, ``stamp_ns`` (the state's), ``missed_cycles`` (states skipped
@@ -83,6 +86,7 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self.action_space = grasp_action_space()
         self.client = RobotClient(endpoint, key, timeout_s, busy_timeout_s)
         self._state: StateMessage | None = None
+        self._displaced: str | None = None
         self._max_steps: int | None = None
         self._steps = self._missed_total = self._late_total = 0
 
@@ -94,6 +98,7 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             raise ValueError(f"HardwareGraspEnv.reset takes no options, got {sorted(options)}")
         client = self.client
         self._state = None
+        self._displaced = None
         server = client.hello()
         client.home()
         metadata = client.reset(seed=seed)
@@ -122,6 +127,8 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if self._state is None:
             raise RuntimeError("call reset() before step()")
+        if self._displaced is not None:
+            raise RobotConnectionError(self._displaced)
         qdot_fraction, lift = decode_action(validate_action(action, self.action_space))
         previous = self._state
         self.client.send_command(qdot_fraction * self.robot.v_max, previous.seq, lift=lift)
@@ -134,8 +141,10 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self._late_total += late
         outcome = state.robot.outcome
         terminated = outcome is not None and outcome.terminated
+        self._displaced = self.client.displaced(state)
         truncated = (
             (outcome is not None and outcome.truncated)
+            or self._displaced is not None
             or state.mode != "enabled"
             or (self._max_steps is not None and self._steps >= self._max_steps)
         )
@@ -150,6 +159,8 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             "holding": state.holding,
             "robot_mode": state.mode,
         }
+        if self._displaced is not None:
+            info["robot_error"] = self._displaced
         if outcome is not None:
             info.update(outcome.metrics)
         return self._observation(state), 0.0, terminated, truncated and not terminated, info

@@ -1,21 +1,26 @@
-"""The wire protocol: the four message types, their msgpack encoding, validation and version.
+"""The wire protocol: the four message types, their msgpack encoding, strict decoding, version.
 
 Every message is one ZeroMQ frame: a msgpack map with ``"v"`` (:data:`PROTOCOL_VERSION`) and
 ``"type"``, followed, when a shared key is set, by a 32-byte HMAC-SHA256 tag of the map's bytes.
-Arrays travel as (nested) msgpack arrays of float64 in :data:`~reflex_envs.sim.robot.JOINTS`
-order; units rad, rad/s, m, N; tactile rows in each fingertip's own frame. docs/hardware.md is
-the specification; :class:`Codec` enforces it and raises :class:`ProtocolError` on anything else.
+Arrays travel as (nested) msgpack arrays of floats in :data:`~reflex_envs.sim.robot.JOINTS`
+order; units rad, rad/s, m, N; tactile rows in each fingertip's own frame. The wire schema is
+the msgspec structs below, decoded strictly (an int is never a bool, a float never a string,
+lengths and ranges are part of the types); docs/hardware.md is the specification, and
+:class:`Codec` raises :class:`ProtocolError` on anything it does not allow.
 """
 
 from __future__ import annotations
 
 import hashlib
 import hmac
-from dataclasses import dataclass, field
-from typing import Any, ClassVar, TypeVar
+import re
+import sys
+from dataclasses import dataclass
+from typing import Annotated, Any, ClassVar, Literal, TypeVar
 
-import msgpack
+import msgspec
 import numpy as np
+from msgspec import Meta, Struct
 
 from reflex_envs.hardware.driver import EpisodeOutcome, RobotState
 from reflex_envs.hardware.errors import ProtocolError
@@ -23,82 +28,171 @@ from reflex_envs.sensors import TactileReading
 from reflex_envs.sensors.reading import N_FINGERTIPS
 from reflex_envs.sim.robot import JOINTS
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 """Carried by every message as ``"v"``; a message with another version is rejected."""
 MAX_MESSAGE_BYTES = 16_384
 """Largest accepted frame [bytes], tag included (a state is ~0.6 kB, a command ~0.3 kB)."""
 MAC_BYTES = 32
 """Length of the HMAC-SHA256 tag appended to each frame when a shared key is set [bytes]."""
+MAX_TEXT = 64
+"""Longest string anywhere in a message (names, sessions, client ids, metric values) [chars]."""
+MAX_ERROR = 1024
+"""Longest error string (a reply's ``error``, status ``last_error`` / ``op_error``) [chars]."""
+MAX_METRICS = 32
+"""Most entries in an outcome's ``metrics`` or a reset's metadata."""
 OPS = ("hello", "enable", "disable", "home", "reset", "estop", "status")
 """Control operations (requests on the control channel)."""
 MODES = ("disabled", "enabled", "busy", "estop")
 """Server modes: commands are applied only when ``"enabled"``; ``"busy"`` during home/reset."""
-_MAX_STR = 64
-_MAX_METRICS = 32
 _N = len(JOINTS)
+_INT_MAX = 2**63 - 1
+_FLOAT_MAX = sys.float_info.max
+
+# ---------------------------------------------------------------------------- field types
+Finite = Annotated[float, Meta(ge=-_FLOAT_MAX, le=_FLOAT_MAX)]
+"""A finite float (NaN and inf fail the range); an integer is read as its float value."""
+Probability = Annotated[float, Meta(ge=0.0, le=1.0)]
+Count = Annotated[int, Meta(ge=0, le=_INT_MAX)]
+Positive = Annotated[int, Meta(ge=1, le=_INT_MAX)]
+Text = Annotated[str, Meta(max_length=MAX_TEXT)]
+Name = Annotated[str, Meta(min_length=1, max_length=MAX_TEXT)]
+LongText = Annotated[str, Meta(max_length=MAX_ERROR)]
+JointVector = Annotated[list[Finite], Meta(min_length=_N, max_length=_N)]
+Vec3 = Annotated[list[Finite], Meta(min_length=3, max_length=3)]
+Rows = Annotated[list[Vec3], Meta(min_length=N_FINGERTIPS, max_length=N_FINGERTIPS)]
+PerTip = Annotated[list[Probability], Meta(min_length=N_FINGERTIPS, max_length=N_FINGERTIPS)]
+Scalar = None | bool | int | float | Text
+Metrics = Annotated[dict[Text, Scalar], Meta(max_length=MAX_METRICS)]
+Mode = Literal["disabled", "enabled", "busy", "estop"]
+Op = Literal["hello", "enable", "disable", "home", "reset", "estop", "status"]
 
 
-# ---------------------------------------------------------------------------- field checks
-def _fail(kind: str, message: str) -> ProtocolError:
-    return ProtocolError("malformed", f"{kind} message: {message}")
+class _Wire(Struct, forbid_unknown_fields=True, frozen=True, kw_only=True):
+    """Base of the wire structs: unknown fields are rejected."""
 
 
-def _int(d: dict[str, Any], key: str, kind: str, minimum: int = 0) -> int:
-    value = d.get(key)
-    if type(value) is not int or not minimum <= value < 2**63:
-        raise _fail(kind, f"{key!r} must be an integer >= {minimum}, got {value!r}")
-    return value
+class TactileWire(_Wire, kw_only=True):
+    prob: PerTip
+    point: Rows
+    force: Rows
 
 
-def _bool(d: dict[str, Any], key: str, kind: str) -> bool:
-    value = d.get(key)
-    if type(value) is not bool:
-        raise _fail(kind, f"{key!r} must be a boolean, got {value!r}")
-    return value
+class OutcomeWire(_Wire, kw_only=True):
+    terminated: bool
+    truncated: bool
+    metrics: Metrics
 
 
-def _str(d: dict[str, Any], key: str, kind: str, choices: tuple[str, ...] | None = None) -> str:
-    value = d.get(key)
-    if not isinstance(value, str) or len(value) > _MAX_STR:
-        raise _fail(kind, f"{key!r} must be a string of at most {_MAX_STR} characters")
-    if choices is not None and value not in choices:
-        raise _fail(kind, f"{key!r} must be one of {', '.join(choices)}, got {value!r}")
-    return value
+class StateWire(_Wire, kw_only=True):
+    v: Literal[PROTOCOL_VERSION] = PROTOCOL_VERSION
+    type: Literal["state"] = "state"
+    session: Name
+    seq: Positive
+    stamp_ns: Count
+    qpos: JointVector
+    qvel: JointVector
+    tactile: TactileWire
+    mode: Mode
+    holding: bool
+    lifting: bool
+    episode: Count
+    cmd_state_seq: Count
+    controller: Text
+    outcome: OutcomeWire | None
 
 
-def _array(d: dict[str, Any], key: str, kind: str, shape: tuple[int, ...]) -> np.ndarray:
-    value = d.get(key)
-    try:
-        if not isinstance(value, list):
-            raise TypeError
-        a = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise _fail(kind, f"{key!r} must be an array of numbers of shape {shape}") from None
-    if a.shape != shape:
-        raise _fail(kind, f"{key!r} must have shape {shape}, got {a.shape}")
-    if not np.isfinite(a).all():
-        raise _fail(kind, f"{key!r} contains NaN or inf")
-    return a
+class CommandWire(_Wire, kw_only=True):
+    v: Literal[PROTOCOL_VERSION] = PROTOCOL_VERSION
+    type: Literal["command"] = "command"
+    session: Name
+    client: Name
+    seq: Positive
+    state_seq: Positive
+    qdot: JointVector
+    lift: bool
+    hold: bool
 
 
-def _map(d: dict[str, Any], key: str, kind: str) -> dict[str, Any]:
-    value = d.get(key)
-    if not isinstance(value, dict):
-        raise _fail(kind, f"{key!r} must be a map")
-    return value
+class RequestWire(_Wire, kw_only=True):
+    v: Literal[PROTOCOL_VERSION] = PROTOCOL_VERSION
+    type: Literal["request"] = "request"
+    id: Count
+    op: Op
+    args: dict[Text, Any] = {}
+    session: Text
+    client: Name
+    seq: Positive
 
 
-def _scalars(value: dict[str, Any], kind: str) -> dict[str, Any]:
-    """A map of at most 32 short-named scalars (None, bool, int, float, short str)."""
-    if len(value) > _MAX_METRICS:
-        raise _fail(kind, f"at most {_MAX_METRICS} metrics")
-    for name, item in value.items():
-        scalar = item is None or isinstance(item, bool | int | float)
-        if not (isinstance(name, str) and len(name) <= _MAX_STR) or not (
-            scalar or (isinstance(item, str) and len(item) <= _MAX_STR)
-        ):
-            raise _fail(kind, f"metric {name!r} must be a scalar or a short string")
-    return value
+class ReplyWire(_Wire, kw_only=True):
+    v: Literal[PROTOCOL_VERSION] = PROTOCOL_VERSION
+    type: Literal["reply"] = "reply"
+    id: Count
+    op: Text
+    ok: bool
+    error: LongText | None = None
+    reason: Text | None = None
+    session: Name
+    mode: Mode
+    episode: Count
+    data: dict[Text, Any]
+
+
+# Arguments of each op (absent ones take the default) and the data of the replies that carry any.
+class NoArgs(_Wire, kw_only=True):
+    pass
+
+
+class ResetArgs(_Wire, kw_only=True):
+    seed: Count | None = None
+
+
+class StatusArgs(_Wire, kw_only=True):
+    clear_stats: bool = False
+
+
+OP_ARGS: dict[str, type[_Wire]] = {"reset": ResetArgs, "status": StatusArgs}
+"""The argument struct of each op (the others take none: :class:`NoArgs`)."""
+
+
+class HelloData(_Wire, kw_only=True):
+    protocol: Positive
+    client: Name
+    seq: Count
+    driver: Text
+    rate_hz: Annotated[float, Meta(gt=0.0, le=_FLOAT_MAX)]
+    watchdog_s: Annotated[float, Meta(gt=0.0, le=_FLOAT_MAX)]
+    max_state_age: Positive
+    joints: Annotated[list[Name], Meta(min_length=_N, max_length=_N)]
+    q_min: JointVector
+    q_max: JointVector
+    v_max: JointVector
+    keyed: bool
+
+
+class OperationData(_Wire, kw_only=True):
+    op_id: Positive
+
+
+class LatencyData(_Wire, kw_only=True):
+    count: Count
+    p50: Finite | None = None
+    p99: Finite | None = None
+    max: Finite | None = None
+    mean: Finite | None = None
+
+
+class StatusData(_Wire, kw_only=True):
+    busy: bool
+    op_done: Count
+    op_error: LongText | None
+    op_result: Metrics
+    seq: Count
+    holding: bool
+    controller: Text
+    last_error: LongText | None
+    counters: dict[Text, Count]
+    latency_ms: LatencyData
 
 
 # ---------------------------------------------------------------------------- messages
@@ -108,79 +202,61 @@ class StateMessage:
 
     ``seq`` increases by one per state (1 is the first); ``cmd_state_seq`` is the ``state_seq``
     of the last command applied before the sample (0: none), so a client can tell whether its
-    command made the cycle; ``episode`` counts completed resets.
+    command made the cycle; ``episode`` counts completed resets; ``controller`` is the client id
+    of the client in control ("" before the first hello).
     """
 
     TYPE: ClassVar[str] = "state"
+    WIRE: ClassVar[type[_Wire]] = StateWire
     session: str
     seq: int
     mode: str
     holding: bool
     episode: int
     cmd_state_seq: int
+    controller: str
     robot: RobotState
 
-    def to_wire(self) -> dict[str, Any]:
+    def to_wire(self) -> StateWire:
         r = self.robot
         outcome = None
         if r.outcome is not None:
-            outcome = {
-                "terminated": r.outcome.terminated,
-                "truncated": r.outcome.truncated,
-                "metrics": r.outcome.metrics,
-            }
-        return {
-            "session": self.session,
-            "seq": self.seq,
-            "stamp_ns": r.stamp_ns,
-            "qpos": r.qpos.tolist(),
-            "qvel": r.qvel.tolist(),
-            "tactile": {
-                "prob": r.tactile.prob.tolist(),
-                "point": r.tactile.point.tolist(),
-                "force": r.tactile.force.tolist(),
-            },
-            "mode": self.mode,
-            "holding": self.holding,
-            "lifting": r.lifting,
-            "episode": self.episode,
-            "cmd_state_seq": self.cmd_state_seq,
-            "outcome": outcome,
-        }
-
-    @classmethod
-    def from_wire(cls, d: dict[str, Any]) -> StateMessage:
-        k = cls.TYPE
-        tactile = _map(d, "tactile", k)
-        reading = TactileReading(
-            prob=_array(tactile, "prob", k, (N_FINGERTIPS,)),
-            point=_array(tactile, "point", k, (N_FINGERTIPS, 3)),
-            force=_array(tactile, "force", k, (N_FINGERTIPS, 3)),
+            o = r.outcome
+            outcome = OutcomeWire(terminated=o.terminated, truncated=o.truncated, metrics=o.metrics)
+        tactile = TactileWire(
+            prob=r.tactile.prob.tolist(),
+            point=r.tactile.point.tolist(),
+            force=r.tactile.force.tolist(),
         )
-        outcome = None
-        if d.get("outcome") is not None:
-            o = _map(d, "outcome", k)
-            outcome = EpisodeOutcome(
-                terminated=_bool(o, "terminated", k),
-                truncated=_bool(o, "truncated", k),
-                metrics=_scalars(_map(o, "metrics", k), k),
-            )
-        robot = RobotState(
-            qpos=_array(d, "qpos", k, (_N,)),
-            qvel=_array(d, "qvel", k, (_N,)),
-            tactile=reading,
-            stamp_ns=_int(d, "stamp_ns", k),
-            lifting=_bool(d, "lifting", k),
+        return StateWire(
+            session=self.session,
+            seq=self.seq,
+            stamp_ns=r.stamp_ns,
+            qpos=r.qpos.tolist(),
+            qvel=r.qvel.tolist(),
+            tactile=tactile,
+            mode=self.mode,
+            holding=self.holding,
+            lifting=r.lifting,
+            episode=self.episode,
+            cmd_state_seq=self.cmd_state_seq,
+            controller=self.controller,
             outcome=outcome,
         )
+
+    @classmethod
+    def from_wire(cls, w: StateWire) -> StateMessage:
+        t = w.tactile
+        reading = TactileReading(np.array(t.prob), np.array(t.point), np.array(t.force))
+        outcome = None
+        if w.outcome is not None:
+            o = w.outcome
+            outcome = EpisodeOutcome(o.terminated, o.truncated, dict(o.metrics))
+        robot = RobotState(
+            np.array(w.qpos), np.array(w.qvel), reading, w.stamp_ns, w.lifting, outcome
+        )
         return cls(
-            session=_str(d, "session", k),
-            seq=_int(d, "seq", k, 1),
-            mode=_str(d, "mode", k, MODES),
-            holding=_bool(d, "holding", k),
-            episode=_int(d, "episode", k),
-            cmd_state_seq=_int(d, "cmd_state_seq", k),
-            robot=robot,
+            w.session, w.seq, w.mode, w.holding, w.episode, w.cmd_state_seq, w.controller, robot
         )
 
 
@@ -188,133 +264,156 @@ class StateMessage:
 class CommandMessage:
     """Client -> server, once per state: joint velocities ``qdot`` [rad/s] (15,) and flags.
 
-    ``session`` and ``client`` come from the hello reply; ``seq`` increases per command;
-    ``state_seq`` is the newest state the client had seen (the server rejects it as stale when
-    that state is older than the watchdog). ``hold`` asks the server to hold instead of moving;
-    ``lift`` asks the driver for the lift test.
+    ``session`` is the server's (from a reply or a state); ``client`` the sender's id (the one
+    its hello used); ``seq`` increases strictly per command of this client; ``state_seq`` is the
+    newest state the client had seen (the server rejects it as stale when that state is older
+    than the watchdog). ``hold`` asks the server to hold instead of moving; ``lift`` asks the
+    driver for the lift test.
     """
 
     TYPE: ClassVar[str] = "command"
+    WIRE: ClassVar[type[_Wire]] = CommandWire
     session: str
-    client: int
+    client: str
     seq: int
     state_seq: int
     qdot: np.ndarray
     lift: bool = False
     hold: bool = False
 
-    def to_wire(self) -> dict[str, Any]:
-        return {
-            "session": self.session,
-            "client": self.client,
-            "seq": self.seq,
-            "state_seq": self.state_seq,
-            "qdot": self.qdot.tolist(),
-            "lift": self.lift,
-            "hold": self.hold,
-        }
-
-    @classmethod
-    def from_wire(cls, d: dict[str, Any]) -> CommandMessage:
-        k = cls.TYPE
-        return cls(
-            session=_str(d, "session", k),
-            client=_int(d, "client", k, 1),
-            seq=_int(d, "seq", k, 1),
-            state_seq=_int(d, "state_seq", k, 1),
-            qdot=_array(d, "qdot", k, (_N,)),
-            lift=_bool(d, "lift", k),
-            hold=_bool(d, "hold", k),
+    def to_wire(self) -> CommandWire:
+        return CommandWire(
+            session=self.session,
+            client=self.client,
+            seq=self.seq,
+            state_seq=self.state_seq,
+            qdot=self.qdot.tolist(),
+            lift=self.lift,
+            hold=self.hold,
         )
 
-
-_REQUEST_ARGS: dict[str, dict[str, type]] = {
-    "reset": {"seed": int},
-    "status": {"clear_stats": bool},
-}
-"""Optional arguments per operation, with their types (``seed`` may also be None)."""
+    @classmethod
+    def from_wire(cls, w: CommandWire) -> CommandMessage:
+        return cls(w.session, w.client, w.seq, w.state_seq, np.array(w.qdot), w.lift, w.hold)
 
 
 @dataclass(frozen=True)
 class Request:
-    """Client -> server on the control channel: ``op`` (:data:`OPS`) with optional ``args``
-    (``reset``: ``seed`` int >= 0 or None; ``status``: ``clear_stats`` bool). ``id`` is echoed."""
+    """Client -> server on the control channel: ``op`` (:data:`OPS`) with its ``args`` (reset:
+    ``seed``; status: ``clear_stats``), bound to the server ``session`` ("" when not yet known:
+    the reply says which) and to the sender: ``client`` id and ``seq``, strictly increasing per
+    client and session. ``id`` is echoed in the reply."""
 
     TYPE: ClassVar[str] = "request"
+    WIRE: ClassVar[type[_Wire]] = RequestWire
     id: int
     op: str
-    args: dict[str, Any] = field(default_factory=dict)
+    session: str
+    client: str
+    seq: int
+    args: dict[str, Any] | None = None
 
-    def to_wire(self) -> dict[str, Any]:
-        return {"id": self.id, "op": self.op, "args": self.args}
+    def to_wire(self) -> RequestWire:
+        return RequestWire(
+            id=self.id,
+            op=self.op,
+            args=self.args or {},
+            session=self.session,
+            client=self.client,
+            seq=self.seq,
+        )
 
     @classmethod
-    def from_wire(cls, d: dict[str, Any]) -> Request:
-        k = cls.TYPE
-        op = _str(d, "op", k, OPS)
-        args = _map(d, "args", k)
-        allowed = _REQUEST_ARGS.get(op, {})
-        for name, value in args.items():
-            if name not in allowed:
-                raise _fail(k, f"{op!r} takes no argument {name!r}; valid: {sorted(allowed)}")
-            if name == "seed" and value is None:
-                continue
-            if type(value) is not allowed[name] or (name == "seed" and not 0 <= value < 2**63):
-                raise _fail(k, f"argument {name!r} of {op!r} has a bad value {value!r}")
-        return cls(id=_int(d, "id", k), op=op, args=args)
+    def from_wire(cls, w: RequestWire) -> Request:
+        kind = OP_ARGS.get(w.op, NoArgs)
+        try:
+            args = msgspec.convert(w.args, kind, strict=True)
+        except msgspec.ValidationError as exc:
+            raise _malformed("request", f"arguments of {w.op!r}: {exc}") from None
+        values = {name: getattr(args, name) for name in kind.__struct_fields__}
+        return cls(w.id, w.op, w.session, w.client, w.seq, values)
 
 
 @dataclass(frozen=True)
 class Reply:
-    """Server -> client, one per request: ``ok`` or an ``error``, the server's ``session``,
-    ``mode`` and ``episode``, and op-specific ``data`` (see docs/hardware.md). ``id`` echoes the
-    request's (0 when the request could not be read)."""
+    """Server -> client, one per request: ``ok``, or an ``error`` with its ``reason`` code; the
+    server's ``session``, ``mode`` and ``episode``; op-specific ``data`` (docs/hardware.md).
+    ``id`` echoes the request's (0 and ``op`` "" when the request could not be read)."""
 
     TYPE: ClassVar[str] = "reply"
+    WIRE: ClassVar[type[_Wire]] = ReplyWire
     id: int
     op: str
     ok: bool
     error: str | None
+    reason: str | None
     session: str
     mode: str
     episode: int
-    data: dict[str, Any] = field(default_factory=dict)
+    data: dict[str, Any]
 
-    def to_wire(self) -> dict[str, Any]:
-        return {
-            "id": self.id,
-            "op": self.op,
-            "ok": self.ok,
-            "error": self.error,
-            "session": self.session,
-            "mode": self.mode,
-            "episode": self.episode,
-            "data": self.data,
-        }
+    def to_wire(self) -> ReplyWire:
+        return ReplyWire(
+            id=self.id,
+            op=self.op,
+            ok=self.ok,
+            error=self.error,
+            reason=self.reason,
+            session=self.session,
+            mode=self.mode,
+            episode=self.episode,
+            data=self.data,
+        )
 
     @classmethod
-    def from_wire(cls, d: dict[str, Any]) -> Reply:
-        k = cls.TYPE
-        error = d.get("error")
-        if error is not None and not isinstance(error, str):
-            raise _fail(k, "'error' must be a string or nil")
-        return cls(
-            id=_int(d, "id", k),
-            op=_str(d, "op", k),
-            ok=_bool(d, "ok", k),
-            error=error,
-            session=_str(d, "session", k),
-            mode=_str(d, "mode", k, MODES),
-            episode=_int(d, "episode", k),
-            data=_map(d, "data", k),
-        )
+    def from_wire(cls, w: ReplyWire) -> Reply:
+        return cls(w.id, w.op, w.ok, w.error, w.reason, w.session, w.mode, w.episode, w.data)
 
 
 Message = StateMessage | CommandMessage | Request | Reply
 M = TypeVar("M", StateMessage, CommandMessage, Request, Reply)
+D = TypeVar("D", bound=_Wire)
+
+
+def reply_data(reply: Reply, kind: type[D]) -> D:
+    """``reply.data`` decoded strictly as ``kind`` (:class:`HelloData`, :class:`StatusData`...)."""
+    try:
+        return msgspec.convert(reply.data, kind, strict=True)
+    except msgspec.ValidationError as exc:
+        raise _malformed("reply", f"{reply.op} data: {_readable(exc)}") from None
 
 
 # ---------------------------------------------------------------------------- encoding
+class _Header(Struct):
+    """The two fields checked before the rest: version, then type (other fields skipped)."""
+
+    v: Any = None
+    type: Any = None
+
+
+_HEADER = msgspec.msgpack.Decoder(_Header)
+_DECODERS = {
+    m.TYPE: msgspec.msgpack.Decoder(m.WIRE, strict=True)
+    for m in (StateMessage, CommandMessage, Request, Reply)
+}
+_ENCODER = msgspec.msgpack.Encoder()
+_FINITE_TEXT = re.compile(r"`float` [<>]= -?1\.7976931348623157e\+308")
+
+
+def _malformed(kind: str, message: str) -> ProtocolError:
+    return ProtocolError("malformed", f"{kind} message: {message}")
+
+
+def _readable(exc: msgspec.ValidationError) -> str:
+    """msgspec's message, with the finite-range bound said as such."""
+    return _FINITE_TEXT.sub("a finite `float` (not NaN or inf)", str(exc))
+
+
+def mac(key: bytes, payload: bytes) -> bytes:
+    """The tag of ``payload``: HMAC-SHA256 with the shared ``key`` (32 bytes)."""
+    return hmac.new(key, payload, hashlib.sha256).digest()
+
+
 class Codec:
     """Encodes messages to frames and decodes and validates frames, with an optional shared key.
 
@@ -331,41 +430,53 @@ class Codec:
         self.key = key
         """The shared key as bytes (a str key is UTF-8 encoded), or None."""
 
-    def encode(self, message: Message) -> bytes:
-        """One frame: the msgpack map (with ``v`` and ``type``), then the tag if keyed."""
-        wire = {"v": PROTOCOL_VERSION, "type": message.TYPE, **message.to_wire()}
-        payload = msgpack.packb(wire, use_bin_type=True)
-        if self.key is None:
-            return payload
-        return payload + hmac.new(self.key, payload, hashlib.sha256).digest()
+    def encode(self, message: Message, check: bool = False) -> bytes:
+        """One frame: the msgpack map (with ``v`` and ``type``), then the tag if keyed.
+
+        ``check`` decodes the payload again as the receiver will (:class:`ProtocolError` if it
+        would be rejected): for content that comes from a driver.
+        """
+        payload = _ENCODER.encode(message.to_wire())
+        if check:
+            try:
+                _DECODERS[message.TYPE].decode(payload)
+            except msgspec.ValidationError as exc:
+                raise _malformed(message.TYPE, _readable(exc)) from None
+        return self.seal(payload)
+
+    def seal(self, payload: bytes) -> bytes:
+        """``payload`` with its tag appended when keyed (as is otherwise)."""
+        return payload if self.key is None else payload + mac(self.key, payload)
 
     def decode(self, frame: bytes, expected: type[M]) -> M:
         """The message of type ``expected`` in ``frame``, or :class:`ProtocolError`.
 
-        Checks, in order: size, tag, msgpack, version, type, then every field (types, shapes,
-        finite numbers, known names).
+        Checks, in order: size, tag, msgpack, map, version, type, then every field (types,
+        lengths, ranges, finite numbers, no unknown or missing fields).
         """
         if len(frame) > MAX_MESSAGE_BYTES:
             raise ProtocolError("oversized", f"frame of {len(frame)} B > {MAX_MESSAGE_BYTES} B")
         payload = frame
         if self.key is not None:
             payload, tag = frame[:-MAC_BYTES], frame[-MAC_BYTES:]
-            good = hmac.new(self.key, payload, hashlib.sha256).digest()
-            if len(frame) <= MAC_BYTES or not hmac.compare_digest(tag, good):
+            if len(frame) <= MAC_BYTES or not hmac.compare_digest(tag, mac(self.key, payload)):
                 raise ProtocolError("bad_key", "frame failed HMAC authentication (shared key?)")
         try:
-            wire = msgpack.unpackb(payload, raw=False, strict_map_key=True)
-        except (ValueError, TypeError, msgpack.UnpackException) as exc:
+            header = _HEADER.decode(payload)
+        except msgspec.ValidationError:
+            raise ProtocolError("malformed", "a message must be a msgpack map") from None
+        except msgspec.DecodeError as exc:
             hint = "" if self.key is not None else " (does the peer use a shared key?)"
             raise ProtocolError("malformed", f"not a msgpack message{hint}: {exc}") from None
-        if not isinstance(wire, dict):
-            raise ProtocolError("malformed", "a message must be a msgpack map")
-        version = wire.get("v")
-        if version != PROTOCOL_VERSION:
+        if type(header.v) is not int or header.v != PROTOCOL_VERSION:
             raise ProtocolError(
                 "wrong_version",
-                f"protocol version {version!r}; this side speaks {PROTOCOL_VERSION}",
+                f"protocol version {header.v!r}; this side speaks {PROTOCOL_VERSION}",
             )
-        if wire.get("type") != expected.TYPE:
-            raise _fail(expected.TYPE, f"expected type {expected.TYPE!r}, got {wire.get('type')!r}")
+        if header.type != expected.TYPE:
+            raise _malformed(expected.TYPE, f"expected type {expected.TYPE!r}, got {header.type!r}")
+        try:
+            wire = _DECODERS[expected.TYPE].decode(payload)
+        except (msgspec.ValidationError, msgspec.DecodeError) as exc:
+            raise _malformed(expected.TYPE, _readable(exc)) from None
         return expected.from_wire(wire)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import secrets
 import threading
 import time
 from collections import Counter, deque
@@ -11,9 +10,12 @@ from typing import Any
 
 import numpy as np
 
+from reflex_envs.hardware.binding import ERRORS as BINDING_ERRORS
+from reflex_envs.hardware.binding import ClientTable, new_session
 from reflex_envs.hardware.driver import RobotDriver
-from reflex_envs.hardware.errors import ProtocolError, RobotCommandError
+from reflex_envs.hardware.errors import ProtocolError
 from reflex_envs.hardware.protocol import (
+    MAX_ERROR,
     PROTOCOL_VERSION,
     Codec,
     CommandMessage,
@@ -41,6 +43,26 @@ _PUBLISH_RING = 64
 """Publication times kept, by state seq (more than the oldest state a command may answer)."""
 _SHORT_SLEEP_NS = 200_000
 """Longest sleep [ns] in the last millisecond before a cycle (ZeroMQ polls in whole ms)."""
+_COMMAND_BATCH = 64
+"""Most commands read between two looks at the clock (a flood cannot delay a cycle by more)."""
+_CONTROLLER_OPS = frozenset({"enable", "disable", "home", "reset"})
+"""Requests only the controlling client may make (hello, status and estop: anyone)."""
+ERRORS = {
+    **BINDING_ERRORS,
+    "not_controller": "not_controller: another client is in control; send hello to take it",
+    "busy": "busy: a home or reset is running",
+    "estopped": "e-stopped: send enable first",
+}
+"""Every error string a reply can carry, by reason, besides ``rejected (<reason>): ...`` for a
+request that could not be read and ``driver.<call> failed: ...`` (reason ``driver_error``)."""
+
+
+class _Refused(Exception):
+    """A valid request the server will not carry out now (busy, e-stopped, driver failure)."""
+
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason
 
 
 class RobotServer:
@@ -99,8 +121,13 @@ class RobotServer:
         self._period_ns = round(1e9 / driver.rate_hz)
         self._watchdog_ns = round(watchdog_s * 1e9)
         self._max_age = max(1, round(watchdog_s * driver.rate_hz))
-        self.session = secrets.token_hex(8)
-        """Random id of this server instance; a new one tells clients the server restarted."""
+        self.session = new_session()
+        """Random id of this server instance (32 hex characters); a new one tells clients the
+        server restarted, and nothing recorded under an old one is accepted."""
+        self._clients = ClientTable(self.session)
+        self._controller = ""
+        self._pending: CommandMessage | None = None
+        self._applied_this_cycle = False
         self.counters: Counter[str] = Counter()
         """Events and rejections by name (also in the status reply); see docs/hardware.md."""
         self.last_error: str | None = None
@@ -111,8 +138,6 @@ class RobotServer:
         self._enabled = False
         self._estopped = False
         self._holding = True
-        self._client = 0
-        self._last_cmd_seq = 0
         self._cmd_state_seq = 0
         self._last_fresh_ns = 0
         self._episode = 0
@@ -203,7 +228,7 @@ class RobotServer:
                 if not (has_command or has_request):
                     time.sleep(min(wait, _SHORT_SLEEP_NS) / 1e9)
             if has_command:
-                for parts in self._sockets.commands():
+                for parts in self._sockets.commands(_COMMAND_BATCH):
                     self._on_command(parts, time.monotonic_ns())
             if has_request:
                 self._sockets.reply(self._on_request(self._sockets.request()))
@@ -219,7 +244,10 @@ class RobotServer:
             self._hold()
 
     def _cycle(self) -> None:
-        """Read the driver, account for the cycle, publish the state."""
+        """Apply a coalesced command, read the driver, account for the cycle, publish."""
+        pending, self._pending = self._pending, None
+        if pending is not None and self.mode == "enabled":
+            self._apply(pending)
         try:
             robot = self.driver.read_state()
         except Exception as exc:
@@ -238,10 +266,17 @@ class RobotServer:
             holding=self._holding,
             episode=self._episode,
             cmd_state_seq=self._cmd_state_seq,
+            controller=self._controller,
             robot=robot,
         )
-        frame = self._codec.encode(message)
+        try:  # what the driver reported must be valid protocol (finite, short metrics)
+            frame = self._codec.encode(message, check=True)
+        except ProtocolError as exc:
+            self._seq -= 1
+            self._fault("read_state", exc)
+            return
         self._published_ns[self._seq % _PUBLISH_RING] = time.monotonic_ns()
+        self._applied_this_cycle = False
         self._sockets.publish(frame)
 
     # ------------------------------------------------------------------ driver calls
@@ -265,6 +300,7 @@ class RobotServer:
         self._estopped = True
         self._enabled = False
         self._holding = True
+        self._pending = None
         try:
             self.driver.estop()
         except Exception as exc:
@@ -276,6 +312,7 @@ class RobotServer:
         self.counters[f"rejected_{reason}"] += 1
 
     def _on_command(self, parts: list[bytes], now_ns: int) -> None:
+        """Check a command in the documented order; accept it or count why not."""
         try:
             command = self._codec.decode(single_frame(parts), CommandMessage)
         except ProtocolError as exc:
@@ -284,21 +321,32 @@ class RobotServer:
         if command.session != self.session:
             self._reject("wrong_session")
             return
-        if command.client != self._client:
+        if command.client != self._controller:
             self._reject("not_controller")
+            return
+        if self._clients.check(command.session, command.client, command.seq, True) is not None:
+            self._reject("replayed")
             return
         if self.mode != "enabled":
             self.counters["ignored_not_enabled"] += 1
             return
-        age = self._seq - command.state_seq
-        if command.seq <= self._last_cmd_seq or not 0 <= age <= self._max_age:
+        if not 0 <= self._seq - command.state_seq <= self._max_age:
             self._reject("stale")
             return
-        self._last_cmd_seq = command.seq
-        self._cmd_state_seq = command.state_seq
         self._last_fresh_ns = now_ns
         self.counters["commands_accepted"] += 1
         self._latencies_ns.append(now_ns - self._published_ns[command.state_seq % _PUBLISH_RING])
+        if self._applied_this_cycle:  # a second command within one period: latest wins
+            if self._pending is not None:
+                self.counters["commands_coalesced"] += 1
+            self._pending = command
+        else:
+            self._apply(command)
+
+    def _apply(self, command: CommandMessage) -> None:
+        """Hand a fresh command to the driver (clamped), or hold for a ``hold`` command."""
+        self._applied_this_cycle = True
+        self._cmd_state_seq = command.state_seq
         if command.hold:
             if not self._holding:
                 self._hold()
@@ -314,38 +362,63 @@ class RobotServer:
 
     # ------------------------------------------------------------------ control
     def _on_request(self, parts: list[bytes]) -> bytes:
-        """The reply frame to a request frame (an error reply when the request is bad)."""
+        """The reply frame to a request frame (an error reply when the request is refused)."""
         try:
             request = self._codec.decode(single_frame(parts), Request)
         except ProtocolError as exc:
             self._reject(exc.reason)
-            return self._reply(0, "", False, f"rejected ({exc.reason}): {exc}", {})
-        handler = getattr(self, f"_op_{request.op}")
+            return self._reply(0, "", None, (exc.reason, f"rejected ({exc.reason}): {exc}"))
+        if request.op != "estop":  # a stop is never refused (a replayed one can only stop)
+            refusal = self._clients.check(request.session, request.client, request.seq, False)
+            if refusal is None and request.op in _CONTROLLER_OPS:
+                if request.client != self._controller:
+                    refusal = ("not_controller", ERRORS["not_controller"])
+            if refusal is not None:
+                if request.session == "":  # a client learning the session: not an attack
+                    self.counters["session_probes"] += 1
+                else:
+                    self._reject(refusal[0])
+                return self._reply(request.id, request.op, None, refusal)
         try:
-            data = handler(**request.args)
-        except RobotCommandError as exc:
-            return self._reply(request.id, request.op, False, str(exc), {})
-        return self._reply(request.id, request.op, True, None, data)
+            data = getattr(self, f"_op_{request.op}")(request)
+        except _Refused as exc:
+            self.counters[f"refused_{exc.reason}"] += 1
+            return self._reply(request.id, request.op, None, (exc.reason, str(exc)))
+        return self._reply(request.id, request.op, data, None)
 
-    def _reply(self, rid: int, op: str, ok: bool, error: str | None, data: dict) -> bytes:
-        reply = Reply(rid, op, ok, error, self.session, self.mode, self._episode, data)
+    def _reply(
+        self, rid: int, op: str, data: dict | None, refusal: tuple[str, str] | None
+    ) -> bytes:
+        reason, error = refusal if refusal is not None else (None, None)
+        error = None if error is None else error[:MAX_ERROR]
+        reply = Reply(
+            rid, op, data is not None, error, reason, self.session, self.mode, self._episode,
+            data or {},
+        )  # fmt: skip
         return self._codec.encode(reply)
 
     def _refuse_if_busy(self) -> None:
         if self._worker is not None:
-            raise RobotCommandError("busy: a home or reset is running")
+            raise _Refused("busy", ERRORS["busy"])
 
-    def _op_hello(self) -> dict[str, Any]:
-        """Make the caller the controlling client (commands from earlier clients are dropped)."""
-        self._client += 1
-        self._last_cmd_seq = 0
+    def _op_hello(self, request: Request) -> dict[str, Any]:
+        """Make the caller the controlling client; the robot holds if another one was moving
+        it (that client's commands are refused from now on)."""
+        if request.client != self._controller:
+            self._controller = request.client
+            self._pending = None
+            self.counters["control_changes"] += 1
+            if not self._holding:
+                self._hold()
         limits = self._limits
         return {
             "protocol": PROTOCOL_VERSION,
-            "client": self._client,
+            "client": request.client,
+            "seq": self._seq,
             "driver": self.driver.name,
             "rate_hz": float(self.driver.rate_hz),
             "watchdog_s": self.watchdog_s,
+            "max_state_age": self._max_age,
             "joints": list(JOINTS),
             "q_min": limits.q_min.tolist(),
             "q_max": limits.q_max.tolist(),
@@ -353,36 +426,37 @@ class RobotServer:
             "keyed": self._codec.key is not None,
         }
 
-    def _op_enable(self) -> dict[str, Any]:
+    def _op_enable(self, request: Request) -> dict[str, Any]:
         self._refuse_if_busy()
         try:
             self.driver.enable()
         except Exception as exc:
             self._fault("enable", exc)
-            raise RobotCommandError(self.last_error) from None
+            raise _Refused("driver_error", self.last_error) from None
         self._estopped = False
         self._enabled = True
         self._holding = True  # until the first fresh command
         return {}
 
-    def _op_disable(self) -> dict[str, Any]:
+    def _op_disable(self, request: Request) -> dict[str, Any]:
         self._refuse_if_busy()
         self._enabled = False
+        self._pending = None
         self._hold()
         return {}
 
-    def _op_estop(self) -> dict[str, Any]:
+    def _op_estop(self, request: Request) -> dict[str, Any]:
         self.counters["estops"] += 1
         self._estop()
         return {}
 
-    def _op_home(self) -> dict[str, Any]:
+    def _op_home(self, request: Request) -> dict[str, Any]:
         return self._start_operation("home", None)
 
-    def _op_reset(self, seed: int | None = None) -> dict[str, Any]:
-        return self._start_operation("reset", seed)
+    def _op_reset(self, request: Request) -> dict[str, Any]:
+        return self._start_operation("reset", request.args["seed"])
 
-    def _op_status(self, clear_stats: bool = False) -> dict[str, Any]:
+    def _op_status(self, request: Request) -> dict[str, Any]:
         data = {
             "busy": self._worker is not None,
             "op_done": self._op_done,
@@ -390,11 +464,12 @@ class RobotServer:
             "op_result": self._op_result,
             "seq": self._seq,
             "holding": self._holding,
+            "controller": self._controller,
             "last_error": self.last_error,
             "counters": dict(self.counters),
             "latency_ms": self.latency_summary_ms(),
         }
-        if clear_stats:
+        if request.args["clear_stats"]:
             self.counters.clear()
             self._latencies_ns.clear()
         return data
@@ -417,7 +492,7 @@ class RobotServer:
     # ------------------------------------------------------------------ home / reset worker
     def _start_operation(self, op: str, seed: int | None) -> dict[str, Any]:
         if self._estopped:
-            raise RobotCommandError("e-stopped: send enable first")
+            raise _Refused("estopped", ERRORS["estopped"])
         self._refuse_if_busy()
         self._enabled = False
         self._holding = True

@@ -151,10 +151,10 @@ class ServerSockets:
         except zmq.Again:
             pass
 
-    def commands(self) -> list[list[bytes]]:
-        """Every command message waiting (up to 1000), oldest first, without blocking."""
+    def commands(self, limit: int = _DRAIN_LIMIT) -> list[list[bytes]]:
+        """The command messages waiting (up to ``limit``), oldest first, without blocking."""
         messages = []
-        for _ in range(_DRAIN_LIMIT):
+        for _ in range(limit):
             try:
                 messages.append(self._pull.recv_multipart(zmq.NOBLOCK))
             except zmq.Again:
