@@ -5,25 +5,22 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections import Counter, deque
-from typing import Any
+from collections import Counter
 
 import numpy as np
 
-from reflex_envs.hardware.binding import ERRORS as BINDING_ERRORS
 from reflex_envs.hardware.binding import ClientTable, new_session
+from reflex_envs.hardware.control import ControlRequests
 from reflex_envs.hardware.driver import RobotDriver
 from reflex_envs.hardware.errors import ProtocolError
+from reflex_envs.hardware.operation import DriverOperation
 from reflex_envs.hardware.protocol import (
-    MAX_ERROR,
-    PROTOCOL_VERSION,
     Codec,
     CommandMessage,
-    Reply,
-    Request,
     StateMessage,
 )
 from reflex_envs.hardware.safety import clamp_command
+from reflex_envs.hardware.stats import LatencyRecorder
 from reflex_envs.hardware.transport import (
     DEFAULT_HOST,
     DEFAULT_PORT,
@@ -31,41 +28,18 @@ from reflex_envs.hardware.transport import (
     is_loopback,
     single_frame,
 )
-from reflex_envs.sim.robot import JOINTS
 
 logger = logging.getLogger(__name__)
 
 WATCHDOG_S = 0.05
 """Default watchdog [s]: the robot holds this long after the last fresh command."""
-_LATENCY_SAMPLES = 1 << 16
-"""Latency samples kept (5.5 min at 200 Hz); older ones are dropped."""
-_PUBLISH_RING = 64
-"""Publication times kept, by state seq (more than the oldest state a command may answer)."""
 _SHORT_SLEEP_NS = 200_000
 """Longest sleep [ns] in the last millisecond before a cycle (ZeroMQ polls in whole ms)."""
 _COMMAND_BATCH = 64
 """Most commands read between two looks at the clock (a flood cannot delay a cycle by more)."""
-_CONTROLLER_OPS = frozenset({"enable", "disable", "home", "reset"})
-"""Requests only the controlling client may make (hello, status and estop: anyone)."""
-ERRORS = {
-    **BINDING_ERRORS,
-    "not_controller": "not_controller: another client is in control; send hello to take it",
-    "busy": "busy: a home or reset is running",
-    "estopped": "e-stopped: send enable first",
-}
-"""Every error string a reply can carry, by reason, besides ``rejected (<reason>): ...`` for a
-request that could not be read and ``driver.<call> failed: ...`` (reason ``driver_error``)."""
 
 
-class _Refused(Exception):
-    """A valid request the server will not carry out now (busy, e-stopped, driver failure)."""
-
-    def __init__(self, reason: str, message: str) -> None:
-        super().__init__(message)
-        self.reason = reason
-
-
-class RobotServer:
+class RobotServer(ControlRequests):
     """Serves a :class:`RobotDriver` over the protocol of docs/hardware.md, from one thread.
 
     The loop runs at ``driver.rate_hz``. Each cycle it reads the driver's state and publishes
@@ -77,10 +51,12 @@ class RobotServer:
       keeps each joint inside its position limits (:func:`clamp_command`);
     * a watchdog holds the robot ``watchdog_s`` after the last fresh command;
     * ``estop`` latches until ``enable``; home and reset are refused while e-stopped;
-    * oversized, unauthenticated, malformed, wrong-version, stale (a command answering a state
-      older than the watchdog, or not newer than the last), foreign-session and non-controller
-      messages are dropped and counted in :attr:`counters`; a control request always gets a
-      reply, an error one if it was bad;
+    * every request and command is bound to this instance's random :attr:`session` and to a
+      strictly increasing per-client ``seq`` (:mod:`~reflex_envs.hardware.binding`): replays
+      are refused, also after a restart; only the controller (the last hello) moves the robot;
+    * commands within one period coalesce (latest wins); oversized, unauthenticated, malformed,
+      wrong-version, stale, replayed, foreign-session and non-controller messages are dropped
+      and counted in :attr:`counters`; a control request always gets a reply;
     * a driver exception e-stops the robot and is reported in status (``last_error``).
 
     Use as a context manager (or :meth:`start` / :meth:`close`).
@@ -131,8 +107,7 @@ class RobotServer:
         self.counters: Counter[str] = Counter()
         """Events and rejections by name (also in the status reply); see docs/hardware.md."""
         self.last_error: str | None = None
-        self._latencies_ns: deque[int] = deque(maxlen=_LATENCY_SAMPLES)
-        self._published_ns = [0] * _PUBLISH_RING
+        self._latency = LatencyRecorder()
         self._seq = 0
         self._q: np.ndarray | None = None
         self._enabled = False
@@ -141,12 +116,7 @@ class RobotServer:
         self._cmd_state_seq = 0
         self._last_fresh_ns = 0
         self._episode = 0
-        self._op_id = 0
-        self._op_done = 0
-        self._op_error: str | None = None
-        self._op_result: dict[str, Any] = {}
-        self._worker: threading.Thread | None = None
-        self._worker_report: tuple[int, str, dict[str, Any], str | None] | None = None
+        self._operation = DriverOperation()
         self._stop = threading.Event()
         self._sockets = ServerSockets(host, port)
         self._thread = threading.Thread(target=self._run, name="RobotServer", daemon=True)
@@ -162,7 +132,7 @@ class RobotServer:
         """``"estop"``, ``"busy"`` (home/reset running), ``"enabled"`` or ``"disabled"``."""
         if self._estopped:
             return "estop"
-        if self._worker is not None:
+        if self._operation.busy:
             return "busy"
         return "enabled" if self._enabled else "disabled"
 
@@ -179,9 +149,7 @@ class RobotServer:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout_s)
-        worker = self._worker
-        if worker is not None:
-            worker.join(timeout_s)
+        self._operation.join(timeout_s)
         if self._thread.is_alive():
             logger.warning(
                 "RobotServer loop did not stop within %.1f s; sockets left open", timeout_s
@@ -200,9 +168,9 @@ class RobotServer:
         next_ns = time.monotonic_ns()
         while not self._stop.is_set():
             self._serve_until(next_ns)
-            if self._worker is not None:
+            if self._operation.busy:
                 self._collect_operation()
-            if self._worker is None:
+            if not self._operation.busy:
                 self._cycle()
             next_ns += self._period_ns
             behind = time.monotonic_ns() - next_ns
@@ -275,7 +243,7 @@ class RobotServer:
             self._seq -= 1
             self._fault("read_state", exc)
             return
-        self._published_ns[self._seq % _PUBLISH_RING] = time.monotonic_ns()
+        self._latency.published(self._seq, time.monotonic_ns())
         self._applied_this_cycle = False
         self._sockets.publish(frame)
 
@@ -335,7 +303,7 @@ class RobotServer:
             return
         self._last_fresh_ns = now_ns
         self.counters["commands_accepted"] += 1
-        self._latencies_ns.append(now_ns - self._published_ns[command.state_seq % _PUBLISH_RING])
+        self._latency.answered(command.state_seq, now_ns)
         if self._applied_this_cycle:  # a second command within one period: latest wins
             if self._pending is not None:
                 self.counters["commands_coalesced"] += 1
@@ -360,172 +328,6 @@ class RobotServer:
         except Exception as exc:
             self._fault("command", exc)
 
-    # ------------------------------------------------------------------ control
-    def _on_request(self, parts: list[bytes]) -> bytes:
-        """The reply frame to a request frame (an error reply when the request is refused)."""
-        try:
-            request = self._codec.decode(single_frame(parts), Request)
-        except ProtocolError as exc:
-            self._reject(exc.reason)
-            return self._reply(0, "", None, (exc.reason, f"rejected ({exc.reason}): {exc}"))
-        if request.op != "estop":  # a stop is never refused (a replayed one can only stop)
-            refusal = self._clients.check(request.session, request.client, request.seq, False)
-            if refusal is None and request.op in _CONTROLLER_OPS:
-                if request.client != self._controller:
-                    refusal = ("not_controller", ERRORS["not_controller"])
-            if refusal is not None:
-                if request.session == "":  # a client learning the session: not an attack
-                    self.counters["session_probes"] += 1
-                else:
-                    self._reject(refusal[0])
-                return self._reply(request.id, request.op, None, refusal)
-        try:
-            data = getattr(self, f"_op_{request.op}")(request)
-        except _Refused as exc:
-            self.counters[f"refused_{exc.reason}"] += 1
-            return self._reply(request.id, request.op, None, (exc.reason, str(exc)))
-        return self._reply(request.id, request.op, data, None)
-
-    def _reply(
-        self, rid: int, op: str, data: dict | None, refusal: tuple[str, str] | None
-    ) -> bytes:
-        reason, error = refusal if refusal is not None else (None, None)
-        error = None if error is None else error[:MAX_ERROR]
-        reply = Reply(
-            rid, op, data is not None, error, reason, self.session, self.mode, self._episode,
-            data or {},
-        )  # fmt: skip
-        return self._codec.encode(reply)
-
-    def _refuse_if_busy(self) -> None:
-        if self._worker is not None:
-            raise _Refused("busy", ERRORS["busy"])
-
-    def _op_hello(self, request: Request) -> dict[str, Any]:
-        """Make the caller the controlling client; the robot holds if another one was moving
-        it (that client's commands are refused from now on)."""
-        if request.client != self._controller:
-            self._controller = request.client
-            self._pending = None
-            self.counters["control_changes"] += 1
-            if not self._holding:
-                self._hold()
-        limits = self._limits
-        return {
-            "protocol": PROTOCOL_VERSION,
-            "client": request.client,
-            "seq": self._seq,
-            "driver": self.driver.name,
-            "rate_hz": float(self.driver.rate_hz),
-            "watchdog_s": self.watchdog_s,
-            "max_state_age": self._max_age,
-            "joints": list(JOINTS),
-            "q_min": limits.q_min.tolist(),
-            "q_max": limits.q_max.tolist(),
-            "v_max": limits.v_max.tolist(),
-            "keyed": self._codec.key is not None,
-        }
-
-    def _op_enable(self, request: Request) -> dict[str, Any]:
-        self._refuse_if_busy()
-        try:
-            self.driver.enable()
-        except Exception as exc:
-            self._fault("enable", exc)
-            raise _Refused("driver_error", self.last_error) from None
-        self._estopped = False
-        self._enabled = True
-        self._holding = True  # until the first fresh command
-        return {}
-
-    def _op_disable(self, request: Request) -> dict[str, Any]:
-        self._refuse_if_busy()
-        self._enabled = False
-        self._pending = None
-        self._hold()
-        return {}
-
-    def _op_estop(self, request: Request) -> dict[str, Any]:
-        self.counters["estops"] += 1
-        self._estop()
-        return {}
-
-    def _op_home(self, request: Request) -> dict[str, Any]:
-        return self._start_operation("home", None)
-
-    def _op_reset(self, request: Request) -> dict[str, Any]:
-        return self._start_operation("reset", request.args["seed"])
-
-    def _op_status(self, request: Request) -> dict[str, Any]:
-        data = {
-            "busy": self._worker is not None,
-            "op_done": self._op_done,
-            "op_error": self._op_error,
-            "op_result": self._op_result,
-            "seq": self._seq,
-            "holding": self._holding,
-            "controller": self._controller,
-            "last_error": self.last_error,
-            "counters": dict(self.counters),
-            "latency_ms": self.latency_summary_ms(),
-        }
-        if request.args["clear_stats"]:
-            self.counters.clear()
-            self._latencies_ns.clear()
-        return data
-
     def latency_summary_ms(self) -> dict[str, float]:
-        """State-to-command latency [ms] over the kept samples: from a state's publication to
-        the arrival of the command answering it. Keys count, p50, p99, max, mean."""
-        if not self._latencies_ns:
-            return {"count": 0}
-        a = np.array(self._latencies_ns) / 1e6
-        p50, p99 = np.percentile(a, [50, 99])
-        return {
-            "count": len(a),
-            "p50": float(p50),
-            "p99": float(p99),
-            "max": float(a.max()),
-            "mean": float(a.mean()),
-        }
-
-    # ------------------------------------------------------------------ home / reset worker
-    def _start_operation(self, op: str, seed: int | None) -> dict[str, Any]:
-        if self._estopped:
-            raise _Refused("estopped", ERRORS["estopped"])
-        self._refuse_if_busy()
-        self._enabled = False
-        self._holding = True
-        self._op_id += 1
-        self._worker = threading.Thread(
-            target=self._operate,
-            args=(self._op_id, op, seed),
-            name=f"RobotServer-{op}",
-            daemon=True,
-        )
-        self._worker.start()
-        return {"op_id": self._op_id}
-
-    def _operate(self, op_id: int, op: str, seed: int | None) -> None:
-        """Worker thread: the driver's blocking home or reset."""
-        try:
-            result = self.driver.home() if op == "home" else self.driver.reset(seed)
-            report = (op_id, op, dict(result or {}), None)
-        except Exception as exc:
-            logger.error("driver.%s failed: %r", op, exc)
-            report = (op_id, op, {}, f"driver.{op} failed: {exc!r}")
-        self._worker_report = report
-
-    def _collect_operation(self) -> None:
-        """Loop thread: take the worker's result once it has finished."""
-        if self._worker.is_alive():
-            return
-        self._worker.join()
-        self._worker = None
-        op_id, op, result, error = self._worker_report
-        self._op_done, self._op_result, self._op_error = op_id, result, error
-        if op == "reset" and error is None:
-            self._episode += 1
-        if error is not None:
-            self.counters["driver_errors"] += 1
-            self.last_error = error
+        """State-to-command latency [ms] (:meth:`LatencyRecorder.summary_ms`)."""
+        return self._latency.summary_ms()
