@@ -35,8 +35,8 @@ WATCHDOG_S = 0.05
 """Default watchdog [s]: the robot holds this long after the last fresh command."""
 _SHORT_SLEEP_NS = 200_000
 """Longest sleep [ns] in the last millisecond before a cycle (ZeroMQ polls in whole ms)."""
-_COMMAND_BATCH = 64
-"""Most commands read between two looks at the clock (a flood cannot delay a cycle by more)."""
+_COMMAND_DRAIN = 256
+"""Most commands read at once (more than the command socket queues: its RCVHWM is 100)."""
 
 
 class RobotServer(ControlRequests):
@@ -168,6 +168,7 @@ class RobotServer(ControlRequests):
         next_ns = time.monotonic_ns()
         while not self._stop.is_set():
             self._serve_until(next_ns)
+            self._take_commands()
             if self._operation.busy:
                 self._collect_operation()
             if not self._operation.busy:
@@ -189,15 +190,17 @@ class RobotServer(ControlRequests):
                 return
             if self._streaming:
                 wait = min(wait, max(0, self._last_fresh_ns + self._watchdog_ns - now))
+            # Once this cycle's command is applied, later ones wait for the cycle's end, where
+            # the newest wins: a flood costs one read per cycle, not one per command.
+            commands = not self._applied_this_cycle
             if wait >= 1_000_000:
-                has_command, has_request = self._sockets.poll(wait // 1_000_000)
+                has_command, has_request = self._sockets.poll(wait // 1_000_000, commands)
             else:
-                has_command, has_request = self._sockets.poll(0)
+                has_command, has_request = self._sockets.poll(0, commands)
                 if not (has_command or has_request):
                     time.sleep(min(wait, _SHORT_SLEEP_NS) / 1e9)
             if has_command:
-                for parts in self._sockets.commands(_COMMAND_BATCH):
-                    self._on_command(parts, time.monotonic_ns())
+                self._take_commands()
             if has_request:
                 self._sockets.reply(self._on_request(self._sockets.request()))
 
@@ -208,8 +211,19 @@ class RobotServer(ControlRequests):
 
     def _check_watchdog(self, now_ns: int) -> None:
         if self._streaming and now_ns - self._last_fresh_ns >= self._watchdog_ns:
-            self.counters["watchdog_holds"] += 1
-            self._hold()
+            self._take_commands()  # a fresh one may be waiting (read at the cycle's end)
+            if self._streaming and time.monotonic_ns() - self._last_fresh_ns >= self._watchdog_ns:
+                self.counters["watchdog_holds"] += 1
+                self._hold()
+
+    def _take_commands(self) -> None:
+        """The waiting commands, newest first, until one is accepted (latest wins); the older
+        ones are dropped unread and counted as coalesced."""
+        frames = self._sockets.commands(_COMMAND_DRAIN)
+        for i in range(len(frames) - 1, -1, -1):
+            if self._on_command(frames[i], time.monotonic_ns()):
+                self.counters["commands_coalesced"] += i
+                return
 
     def _cycle(self) -> None:
         """Apply a coalesced command, read the driver, account for the cycle, publish."""
@@ -279,37 +293,38 @@ class RobotServer(ControlRequests):
     def _reject(self, reason: str) -> None:
         self.counters[f"rejected_{reason}"] += 1
 
-    def _on_command(self, parts: list[bytes], now_ns: int) -> None:
-        """Check a command in the documented order; accept it or count why not."""
+    def _on_command(self, parts: list[bytes], now_ns: int) -> bool:
+        """Check a command in the documented order; accept it (True) or count why not."""
         try:
             command = self._codec.decode(single_frame(parts), CommandMessage)
         except ProtocolError as exc:
             self._reject(exc.reason)
-            return
+            return False
         if command.session != self.session:
             self._reject("wrong_session")
-            return
+            return False
         if command.client != self._controller:
             self._reject("not_controller")
-            return
+            return False
         if self._clients.check(command.session, command.client, command.seq, True) is not None:
             self._reject("replayed")
-            return
+            return False
         if self.mode != "enabled":
             self.counters["ignored_not_enabled"] += 1
-            return
+            return False
         if not 0 <= self._seq - command.state_seq <= self._max_age:
             self._reject("stale")
-            return
+            return False
         self._last_fresh_ns = now_ns
         self.counters["commands_accepted"] += 1
-        self._latency.answered(command.state_seq, now_ns)
         if self._applied_this_cycle:  # a second command within one period: latest wins
             if self._pending is not None:
                 self.counters["commands_coalesced"] += 1
             self._pending = command
         else:
+            self._latency.answered(command.state_seq, now_ns)
             self._apply(command)
+        return True
 
     def _apply(self, command: CommandMessage) -> None:
         """Hand a fresh command to the driver (clamped), or hold for a ``hold`` command."""

@@ -113,6 +113,8 @@ class ServerSockets:
         self._poller = zmq.Poller()
         self._poller.register(self._pull, zmq.POLLIN)
         self._poller.register(self._rep, zmq.POLLIN)
+        self._control_poller = zmq.Poller()
+        self._control_poller.register(self._rep, zmq.POLLIN)
 
     def _bind(self, host: str, port: int) -> None:
         for _ in range(_PORT_TRIES if port == 0 else 1):
@@ -139,9 +141,10 @@ class ServerSockets:
             return
         raise OSError(f"cannot bind tcp://{host}:{port or '<free>'}..+2: {error}")
 
-    def poll(self, timeout_ms: int) -> tuple[bool, bool]:
-        """Wait up to ``timeout_ms`` [ms]; returns (a command is waiting, a request is waiting)."""
-        ready = dict(self._poller.poll(timeout_ms))
+    def poll(self, timeout_ms: int, commands: bool = True) -> tuple[bool, bool]:
+        """Wait up to ``timeout_ms`` [ms] for a request (and, if ``commands``, a command);
+        returns (a command is waiting, a request is waiting)."""
+        ready = dict((self._poller if commands else self._control_poller).poll(timeout_ms))
         return self._pull in ready, self._rep in ready
 
     def publish(self, frame: bytes) -> None:
@@ -178,11 +181,14 @@ class ServerSockets:
 class ClientSockets:
     """The client's SUB, PUSH and REQ sockets, connected to a server's :class:`Endpoints`.
 
+    ``command_queue``: commands the PUSH socket holds for the server (SNDHWM) before
+    :meth:`send_command` refuses more (10: a client never runs far ahead of the robot).
+
     Connecting needs no server: ZeroMQ connects (and reconnects) in the background, so liveness
     is judged by timeouts. Use from one thread at a time.
     """
 
-    def __init__(self, endpoints: Endpoints) -> None:
+    def __init__(self, endpoints: Endpoints, command_queue: int = 10) -> None:
         self.endpoints = endpoints
         self._context = zmq.Context()
         self._sub = _socket(self._context, zmq.SUB, receives=True)
@@ -190,7 +196,7 @@ class ClientSockets:
         self._sub.setsockopt(zmq.SUBSCRIBE, b"")
         self._sub.connect(endpoints.state)
         self._push = _socket(self._context, zmq.PUSH, receives=False)
-        self._push.setsockopt(zmq.SNDHWM, 10)
+        self._push.setsockopt(zmq.SNDHWM, command_queue)
         self._push.setsockopt(zmq.IMMEDIATE, 1)  # queue nothing for a server not connected
         self._push.connect(endpoints.command)
         self._req = self._new_req()
@@ -212,10 +218,11 @@ class ClientSockets:
                 break
         return messages
 
-    def send_command(self, frame: bytes) -> bool:
-        """Queue a command without blocking; False when no server connection can take it."""
+    def send_command(self, frame: bytes | list[bytes]) -> bool:
+        """Queue a command (one frame; a list is sent as a multipart message, for checks that
+        break the protocol) without blocking; False when no server connection can take it."""
         try:
-            self._push.send(frame, zmq.NOBLOCK)
+            self._push.send_multipart(frame if isinstance(frame, list) else [frame], zmq.NOBLOCK)
         except zmq.Again:
             return False
         return True
