@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -48,18 +49,31 @@ def sim_server() -> Iterator[RobotServer]:
     driver.close()
 
 
-def test_sim_robot_server_serves_until_terminated(tmp_path: Path) -> None:
-    out = tmp_path / "status.json"
-    args = ["scripts/sim_robot_server.py", "--port", "0", "--duration", "60", "--json", str(out)]
+@contextmanager
+def _sim_robot_server(*args: str) -> Iterator[tuple[subprocess.Popen, str]]:
+    """scripts/sim_robot_server.py on 127.0.0.1, free ports, in a subprocess: (process,
+    endpoint); terminated (killed if it lingers) on exit, whatever happened."""
     proc = subprocess.Popen(
-        [sys.executable, *args, "--tactile-noise", "none", "--objects", "box", "--seed", "3"],
+        [sys.executable, "scripts/sim_robot_server.py", "--port", "0", "--duration", "120", *args],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
     try:
-        endpoint = _read_line(proc, r"tcp://127\.0\.0\.1:\d+", 60).group(0)
+        yield proc, _read_line(proc, r"tcp://127\.0\.0\.1:\d+", 60).group(0)
+        proc.terminate()
+        proc.wait(timeout=15)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)
+
+
+def test_sim_robot_server_serves_until_terminated(tmp_path: Path) -> None:
+    out = tmp_path / "status.json"
+    args = ("--json", str(out), "--tactile-noise", "none", "--objects", "box", "--seed", "3")
+    with _sim_robot_server(*args) as (proc, endpoint):
         with RobotClient(endpoint, timeout_s=1.0) as client:
             assert client.hello()["driver"] == "sim"
             expected = GraspEnv(objects="box", tactile_noise="none")
@@ -68,14 +82,35 @@ def test_sim_robot_server_serves_until_terminated(tmp_path: Path) -> None:
                 "object_family": "box",
                 "object_size": expected.setup.size_index,
             }
-        proc.terminate()
-        proc.wait(timeout=15)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(timeout=5)
     assert proc.returncode == 0, proc.stderr.read()
     assert "counters" in json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("key", [None, "lab-secret"], ids=["no-key", "keyed"])
+def test_the_sim_server_passes_the_conformance_checker(key: str | None, tmp_path: Path) -> None:
+    """scripts/check_robot_server.py against scripts/sim_robot_server.py, keyed and not. The
+    timing limits get 50 ms of slack: this host is shared (the table shows the raw figures)."""
+    keyed = ("--key", key) if key else ()
+    with _sim_robot_server("--tactile-noise", "none", *keyed) as (proc, endpoint):
+        out = tmp_path / "conformance.json"
+        done = _run(
+            "scripts/check_robot_server.py", "--endpoint", endpoint, *keyed,
+            "--slack-ms", "50", "--json", str(out), timeout=120,
+        )  # fmt: skip
+    assert done.returncode == 0, done.stdout + done.stderr
+    report = json.loads(out.read_text())
+    assert report["passed"] and report["keyed"] == (key is not None)
+    names = {c["name"]: c["passed"] for c in report["checks"]}
+    assert len(names) == 21 and names["bad HMAC tag"] is (True if key else None)
+    assert all(names[n] for n in ("replayed requests after e-stop", "10 kHz command flood"))
+    assert proc.returncode == 0, proc.stderr.read()
+
+
+def test_the_checker_fails_a_server_with_another_key() -> None:
+    with _sim_robot_server("--tactile-noise", "none", "--key", "theirs") as (_, endpoint):
+        done = _run("scripts/check_robot_server.py", "--endpoint", endpoint, "--key", "ours")
+    assert done.returncode == 1
+    assert "handshake" in done.stdout and "FAIL" in done.stdout
 
 
 def test_sim_robot_server_refuses_a_public_host_without_key() -> None:
