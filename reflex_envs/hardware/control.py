@@ -146,7 +146,8 @@ class ControlRequests:
             raise _Refused("driver_error", self.last_error) from None
         self._estopped = False
         self._enabled = True
-        self._holding = True  # until the first fresh command
+        self._pending = None
+        self._hold()  # until the first fresh command
         return {}
 
     def _op_disable(self, request: Request) -> dict[str, Any]:

@@ -32,8 +32,14 @@ def _serve_sim(conn: Connection, tactile_noise: str, seed: int, lifetime_s: floa
         conn.close()
 
 
+def _spin(stop: Any) -> None:
+    """A busy process: one core's worth of pure-Python work until ``stop`` is set."""
+    while not stop.is_set():
+        sum(range(1000))
+
+
 def measure_loopback_latency(
-    seconds: float = 10.0, tactile_noise: str = "paper", seed: int = 0
+    seconds: float = 10.0, tactile_noise: str = "paper", seed: int = 0, busy_processes: int = 0
 ) -> dict[str, Any]:
     """State-to-command latency and missed cycles over loopback at the sensor rate (200 Hz).
 
@@ -41,7 +47,8 @@ def measure_loopback_latency(
     interpreter) on free 127.0.0.1 ports, connects a :class:`HardwareGraspEnv` and steps it with
     a zero policy for ``seconds`` [s] of wall time, resetting when an episode ends. Every step
     does what a deployment does: decode the state, build the observation (forward kinematics),
-    send the command.
+    send the command. ``busy_processes`` extra processes spin on the CPU meanwhile (the
+    "loaded" condition: each wants a whole core).
 
     Returns:
         ``latency_p50_ms``, ``latency_p99_ms``, ``latency_max_ms``, ``latency_mean_ms``: measured
@@ -50,11 +57,19 @@ def measure_loopback_latency(
         ``missed_share``: of those, states whose command arrived after the next state
         (server's count); ``client_missed_share``: states the env skipped per step received;
         ``late_share``: steps whose command missed the next sample; ``steps``, ``resets``,
-        ``watchdog_holds``, ``overrun_cycles`` (server loop stalls), ``seconds``.
+        ``watchdog_holds``, ``overrun_cycles`` (server loop stalls), ``seconds``,
+        ``busy_processes``.
     """
     if not seconds > 0:
         raise ValueError(f"seconds must be > 0, got {seconds!r}")
+    if busy_processes < 0:
+        raise ValueError(f"busy_processes must be >= 0, got {busy_processes!r}")
     context = multiprocessing.get_context("spawn")
+    stop_busy = context.Event()
+    busy = [
+        context.Process(target=_spin, args=(stop_busy,), name="reflex-busy", daemon=True)
+        for _ in range(busy_processes)
+    ]
     ours, theirs = context.Pipe()
     process = context.Process(
         target=_serve_sim,
@@ -67,12 +82,21 @@ def measure_loopback_latency(
         if not ours.poll(_START_TIMEOUT_S):
             raise RobotConnectionError(f"sim server process did not start in {_START_TIMEOUT_S} s")
         env = HardwareGraspEnv(ours.recv(), max_episode_seconds=None)
+        for spinner in busy:
+            spinner.start()
         try:
             run = _step_for(env, seconds, seed)
             status = env.client.status()
         finally:
             env.close()
     finally:
+        stop_busy.set()
+        for spinner in busy:
+            if spinner.is_alive() or spinner.exitcode is None and spinner.pid is not None:
+                spinner.join(5.0)
+            if spinner.is_alive():
+                spinner.terminate()
+                spinner.join(5.0)
         try:
             ours.send("stop")
         except OSError:  # the server process is already gone
@@ -99,6 +123,7 @@ def measure_loopback_latency(
         "watchdog_holds": counters.get("watchdog_holds", 0),
         "overrun_cycles": counters.get("overrun_cycles", 0),
         "seconds": float(seconds),
+        "busy_processes": busy_processes,
     }
 
 
