@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import msgpack
 import msgspec
 import numpy as np
 import pytest
@@ -37,7 +36,7 @@ def _command(**changes: object) -> CommandMessage:
 
 
 def _raw(wire: dict) -> bytes:
-    return msgpack.packb(wire, use_bin_type=True)
+    return msgspec.msgpack.encode(wire)
 
 
 def _wire(message) -> dict:

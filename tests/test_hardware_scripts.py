@@ -16,6 +16,8 @@ import pytest
 
 from reflex_envs.envs.grasp import GraspEnv
 from reflex_envs.hardware import RobotClient, RobotServer, SimDriver, measure_loopback_latency
+from reflex_envs.hardware.control import ERRORS
+from reflex_envs.hardware.joint_table import documented_block, joint_table_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -173,3 +175,20 @@ def test_deploy_hardware_runs_a_shipped_learned_policy(
     assert hardware["object_family"] == sim["object_family"] == "cylinder"
     assert hardware["terminated"] and sim["terminated"]  # both reached the lift test
     assert hardware["steps"] > 100
+
+
+def test_the_docs_joint_table_is_the_mjcfs(tmp_path: Path) -> None:
+    doc = (ROOT / "docs" / "hardware.md").read_text()
+    assert documented_block(doc) == joint_table_markdown()
+    drifted = tmp_path / "hardware.md"
+    drifted.write_text(doc.replace("| 1.3900 |", "| 1.4000 |", 1))
+    done = _run("scripts/hardware_joint_table.py", "--check", "--doc", str(drifted))
+    assert done.returncode == 1 and "differs from the MJCF" in done.stderr
+
+
+def test_the_docs_give_every_error_string_exactly() -> None:
+    doc = (ROOT / "docs" / "hardware.md").read_text()
+    fields = {"session": "{session}", "what": "request", "seq": "{seq}", "client": "{client}"}
+    for reason, template in ERRORS.items():
+        text = template.format(**fields, last="{last}", limit=1024)
+        assert f"| `{reason}` | `{text}` |" in doc, reason

@@ -8,11 +8,9 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 
-import msgpack
 import msgspec
 import numpy as np
 import pytest
-import zmq
 
 from reflex_envs.hardware import (
     KinematicDriver,
@@ -22,8 +20,8 @@ from reflex_envs.hardware import (
     RobotConnectionError,
     RobotServer,
 )
+from reflex_envs.hardware.probe import Probe
 from reflex_envs.hardware.protocol import MAX_MESSAGE_BYTES, Codec, CommandMessage
-from reflex_envs.hardware.transport import Endpoints
 
 
 class RecordingDriver(KinematicDriver):
@@ -86,30 +84,10 @@ def _stream(client: RobotClient, qdot: np.ndarray, seconds: float) -> float:
 
 
 def _push(endpoint: str, frames: list[bytes]) -> None:
-    """Send raw frames to the command port from a separate socket."""
-    context = zmq.Context()
-    sock = context.socket(zmq.PUSH)
-    sock.setsockopt(zmq.LINGER, 500)
-    sock.connect(Endpoints.parse(endpoint).command)
-    for frame in frames:
-        sock.send(frame)
-    sock.close()
-    context.term()
-
-
-def _raw_request(endpoint: str, frame: bytes) -> dict:
-    """One raw control request; the decoded reply map."""
-    context = zmq.Context()
-    sock = context.socket(zmq.REQ)
-    sock.setsockopt(zmq.LINGER, 0)
-    sock.connect(Endpoints.parse(endpoint).control)
-    sock.send(frame)
-    try:
-        assert sock.poll(2000), "no reply to a bad request"
-        return msgpack.unpackb(sock.recv())
-    finally:
-        sock.close()
-        context.term()
+    """Send raw frames to the command port from a separate peer."""
+    with Probe(endpoint) as peer:
+        for frame in frames:
+            assert peer.push(frame)
 
 
 def _read_on(client: RobotClient, state) -> None:
@@ -214,7 +192,7 @@ def test_bad_messages_are_rejected_counted_and_survived(
     wire = msgspec.structs.asdict(good.to_wire())
 
     def packed(**changes: object) -> bytes:
-        return msgpack.packb({**wire, **changes})
+        return msgspec.msgpack.encode({**wire, **changes})
 
     frames = [
         b"\x00not msgpack",
@@ -238,10 +216,11 @@ def test_bad_messages_are_rejected_counted_and_survived(
     _push(server.endpoint, [codec.encode(newer)])
     assert _until(lambda: server.counters["commands_accepted"] == 1)
     client.send_command(np.zeros(15), client.wait_state(fresh.seq).seq)
-    reply = _raw_request(server.endpoint, b"\x92garbage")
-    assert not reply["ok"] and "malformed" in reply["error"] and reply["v"] == 2
-    reply = _raw_request(server.endpoint, msgpack.packb({"v": 1, "type": "request", "id": 1}))
-    assert not reply["ok"] and "version" in reply["error"]
+    with Probe(server.endpoint) as peer:
+        reply = peer.send(b"\x92garbage")
+        assert not reply.ok and reply.reason == "malformed" and reply.id == 0
+        reply = peer.send(msgspec.msgpack.encode({"v": 1, "type": "request", "id": 1}))
+        assert not reply.ok and "version" in reply.error
     counters = client.status()["counters"]
     assert counters["rejected_malformed"] == 6
     assert counters["rejected_oversized"] == 1

@@ -4,7 +4,7 @@ A lab implements a :class:`RobotDriver` for its robot and serves it with :class:
 policies reach it through ``ReflexEnvs/GraspHardware-v0`` (:class:`HardwareGraspEnv`).
 :class:`SimDriver` puts the Grasp simulation behind the same protocol; :class:`KinematicDriver`
 is the smallest complete driver (a template). Needs the ``hardware``
-extra (pyzmq, msgpack). Specification: docs/hardware.md.
+extra (pyzmq, msgspec). Specification: docs/hardware.md.
 """
 
 from reflex_envs.hardware.client import RobotClient
