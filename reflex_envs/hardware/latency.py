@@ -1,13 +1,17 @@
-"""Loopback latency of the hardware path: a SimDriver server in another process, the env here."""
+"""Loopback latency of the hardware path: a SimDriver server in another process, the env here;
+and, as the anchor for the same conditions, a bare pyzmq round trip with no protocol at all."""
 
 from __future__ import annotations
 
 import multiprocessing
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
+import zmq
 
 from reflex_envs.hardware.env import HardwareGraspEnv
 from reflex_envs.hardware.errors import RobotConnectionError
@@ -38,6 +42,30 @@ def _spin(stop: Any) -> None:
         sum(range(1000))
 
 
+@contextmanager
+def busy_processes_running(count: int) -> Iterator[None]:
+    """``count`` processes spinning on the CPU while the block runs (stopped, joined after)."""
+    if count < 0:
+        raise ValueError(f"busy_processes must be >= 0, got {count!r}")
+    context = multiprocessing.get_context("spawn")
+    stop = context.Event()
+    spinners = [
+        context.Process(target=_spin, args=(stop,), name="reflex-busy", daemon=True)
+        for _ in range(count)
+    ]
+    for spinner in spinners:
+        spinner.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        for spinner in spinners:
+            spinner.join(5.0)
+            if spinner.is_alive():
+                spinner.terminate()
+                spinner.join(5.0)
+
+
 def measure_loopback_latency(
     seconds: float = 10.0, tactile_noise: str = "paper", seed: int = 0, busy_processes: int = 0
 ) -> dict[str, Any]:
@@ -62,14 +90,7 @@ def measure_loopback_latency(
     """
     if not seconds > 0:
         raise ValueError(f"seconds must be > 0, got {seconds!r}")
-    if busy_processes < 0:
-        raise ValueError(f"busy_processes must be >= 0, got {busy_processes!r}")
     context = multiprocessing.get_context("spawn")
-    stop_busy = context.Event()
-    busy = [
-        context.Process(target=_spin, args=(stop_busy,), name="reflex-busy", daemon=True)
-        for _ in range(busy_processes)
-    ]
     ours, theirs = context.Pipe()
     process = context.Process(
         target=_serve_sim,
@@ -82,21 +103,13 @@ def measure_loopback_latency(
         if not ours.poll(_START_TIMEOUT_S):
             raise RobotConnectionError(f"sim server process did not start in {_START_TIMEOUT_S} s")
         env = HardwareGraspEnv(ours.recv(), max_episode_seconds=None)
-        for spinner in busy:
-            spinner.start()
         try:
-            run = _step_for(env, seconds, seed)
+            with busy_processes_running(busy_processes):
+                run = _step_for(env, seconds, seed)
             status = env.client.status()
         finally:
             env.close()
     finally:
-        stop_busy.set()
-        for spinner in busy:
-            if spinner.is_alive() or spinner.exitcode is None and spinner.pid is not None:
-                spinner.join(5.0)
-            if spinner.is_alive():
-                spinner.terminate()
-                spinner.join(5.0)
         try:
             ours.send("stop")
         except OSError:  # the server process is already gone
@@ -143,3 +156,71 @@ def _step_for(env: HardwareGraspEnv, seconds: float, seed: int) -> dict[str, int
             env.reset()
             run["resets"] += 1
     return run
+
+
+def _echo_server(conn: Connection, rate_hz: float, count: int) -> None:
+    """Bare pyzmq: publish a stamp at ``rate_hz``, record when each echo comes back [ns]."""
+    context = zmq.Context()
+    pub, pull = context.socket(zmq.PUB), context.socket(zmq.PULL)
+    try:
+        port = pub.bind_to_random_port("tcp://127.0.0.1")
+        pull_port = pull.bind_to_random_port("tcp://127.0.0.1")
+        conn.send((port, pull_port))
+        conn.recv()  # the echo side is connected
+        latencies, period_ns = [], round(1e9 / rate_hz)
+        next_ns = time.monotonic_ns()
+        for _ in range(count):
+            next_ns += period_ns
+            time.sleep(max(0, next_ns - time.monotonic_ns()) / 1e9)
+            pub.send(time.monotonic_ns().to_bytes(8, "little"))
+            if pull.poll(int(2 * period_ns / 1e6)):
+                stamp = int.from_bytes(pull.recv(), "little")
+                latencies.append(time.monotonic_ns() - stamp)
+        conn.send(latencies)
+    finally:
+        pub.close(0)
+        pull.close(0)
+        context.term()
+
+
+def measure_zmq_round_trip(
+    seconds: float = 10.0, rate_hz: float = 200.0, busy_processes: int = 0
+) -> dict[str, float]:
+    """Bare pyzmq PUB -> SUB -> PUSH -> PULL over loopback between two processes at ``rate_hz``
+    (no msgpack, no protocol, no observation): what the machine allows for the same hop as
+    :func:`measure_loopback_latency`, with as many ``busy_processes``. Returns ``p50_ms``,
+    ``p99_ms``, ``max_ms``, ``count``."""
+    context = multiprocessing.get_context("spawn")
+    ours, theirs = context.Pipe()
+    count = max(1, round(seconds * rate_hz))
+    process = context.Process(target=_echo_server, args=(theirs, rate_hz, count), daemon=True)
+    process.start()
+    zctx = zmq.Context()
+    sub, push = zctx.socket(zmq.SUB), zctx.socket(zmq.PUSH)
+    try:
+        if not ours.poll(_START_TIMEOUT_S):
+            raise RobotConnectionError("echo server process did not start")
+        port, pull_port = ours.recv()
+        sub.setsockopt(zmq.SUBSCRIBE, b"")
+        sub.connect(f"tcp://127.0.0.1:{port}")
+        push.connect(f"tcp://127.0.0.1:{pull_port}")
+        time.sleep(0.3)  # let the subscription reach the publisher
+        with busy_processes_running(busy_processes):
+            ours.send("go")
+            while not ours.poll(0):
+                if sub.poll(100):
+                    push.send(sub.recv())
+        latencies = np.array(ours.recv(), dtype=np.float64) / 1e6
+    finally:
+        sub.close(0)
+        push.close(0)
+        zctx.term()
+        process.join(10.0)
+        if process.is_alive():
+            process.terminate()
+            process.join(5.0)
+    if not len(latencies):
+        return {"count": 0}
+    p50, p99 = np.percentile(latencies, [50, 99])
+    return {"p50_ms": float(p50), "p99_ms": float(p99), "max_ms": float(latencies.max()),
+            "count": len(latencies)}  # fmt: skip
