@@ -88,6 +88,8 @@ def run(env: gym.Env, policy: Policy, episodes: int, seed: int, label: str) -> l
     for i in tqdm(range(episodes), desc=label, unit="episode"):
         result = run_episode(env, policy, seed=seed + i)
         info = result.final_info
+        if "robot_error" in info:  # displaced by another client: stop, do not fight over control
+            raise RobotConnectionError(info["robot_error"])
         record = {"seed": seed + i, "steps": result.steps, "terminated": result.terminated}
         record.update({k: _plain(info[k]) for k in RECORDED if k in info})
         for key in ("missed_cycles_total", "late_cycles_total"):

@@ -174,3 +174,26 @@ def test_commands_faster_than_the_period_coalesce_latest_wins(
         counters = server.counters
         assert counters["commands_coalesced"] == len(burst) - len(applied)
         assert "rejected_replayed" not in counters
+
+
+def test_a_flood_costs_at_most_two_decoded_commands_per_cycle(
+    server: RobotServer, driver: CountingDriver
+) -> None:
+    """2000 commands in bursts of 20 per ms (up to 20 kHz) from the controller: each cycle
+    applies at most the first and the newest; every other one is coalesced (most unread)."""
+    with Probe(server.endpoint, KEY) as controller:
+        controller.call("hello")
+        controller.call("enable")
+        first = state = controller.next_state()
+        zero = np.zeros(15)
+        for _ in range(100):
+            state = (controller.waiting_states() or [state])[-1]
+            for _ in range(20):
+                assert controller.push(controller.command_frame(zero, state.seq))
+            time.sleep(0.001)
+        last = controller.next_state(state.seq + 1)
+        counters = server.counters
+        cycles = last.seq - first.seq
+        accepted, coalesced = counters["commands_accepted"], counters["commands_coalesced"]
+        assert accepted <= 2 * cycles + 2 and len(driver.commands) <= 2 * cycles + 2
+        assert accepted + coalesced + counters["rejected_stale"] == 2000
