@@ -224,3 +224,34 @@ def measure_zmq_round_trip(
     p50, p99 = np.percentile(latencies, [50, 99])
     return {"p50_ms": float(p50), "p99_ms": float(p99), "max_ms": float(latencies.max()),
             "count": len(latencies)}  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``scripts/hardware_latency.py [--seconds S] [--busy N ...]``: the loopback
+    path and the bare pyzmq anchor side by side, once per number of busy processes."""
+    import argparse
+    import os
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("--seconds", type=float, default=10.0, help="per measurement [s]")
+    parser.add_argument("--busy", type=int, nargs="+", default=[0, 1], help="busy processes")
+    args = parser.parse_args(argv)
+    print("| busy processes | load (1 min) | path | p50 [ms] | p99 [ms] | max [ms] | missed |")
+    print("|---|---|---|---|---|---|---|")
+    for busy in args.busy:
+        path = measure_loopback_latency(args.seconds, busy_processes=busy)
+        load = os.getloadavg()[0]
+        print(
+            f"| {busy} | {load:.1f} | loopback (SimDriver server, HardwareGraspEnv) | "
+            f"{path['latency_p50_ms']:.2f} | {path['latency_p99_ms']:.2f} | "
+            f"{path['latency_max_ms']:.2f} | {100 * path['missed_share']:.1f} % |",
+            flush=True,
+        )
+        bare = measure_zmq_round_trip(args.seconds, busy_processes=busy)
+        load = os.getloadavg()[0]
+        print(
+            f"| {busy} | {load:.1f} | bare pyzmq round trip | {bare['p50_ms']:.2f} | "
+            f"{bare['p99_ms']:.2f} | {bare['max_ms']:.2f} | - |",
+            flush=True,
+        )
+    return 0

@@ -130,8 +130,8 @@ class ReplyWire(_Wire, kw_only=True):
     id: Count
     op: Text
     ok: bool
-    error: LongText | None = None
-    reason: Text | None = None
+    error: LongText | None
+    reason: Text | None
     session: Name
     mode: Mode
     episode: Count
