@@ -19,7 +19,7 @@ from reflex_envs.hardware import (
     RobotConnectionError,
     RobotServer,
 )
-from reflex_envs.hardware.probe import Probe
+from reflex_envs.hardware.probe import Probe, until
 
 KEY = "lab-secret"
 
@@ -52,15 +52,6 @@ def server(driver: CountingDriver) -> Iterator[RobotServer]:
         yield server
 
 
-def _until(predicate, timeout_s: float = 2.0) -> bool:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.005)
-    return False
-
-
 def _recorded_session(endpoint: str, driver: CountingDriver) -> dict[str, bytes]:
     """A controller's hello, reset (finished), enable and a moving command, as sent."""
     frames: dict[str, bytes] = {}
@@ -68,13 +59,13 @@ def _recorded_session(endpoint: str, driver: CountingDriver) -> dict[str, bytes]
         reply, frames["hello"] = controller.call("hello")
         assert reply.ok
         reply, frames["reset"] = controller.call("reset", {"seed": 3})
-        assert reply.ok and _until(lambda: controller.status().op_done == 1)
+        assert reply.ok and until(lambda: controller.status().op_done == 1)
         reply, frames["enable"] = controller.call("enable")
         assert reply.ok
         state = controller.next_state()
         frames["command"] = controller.command_frame(np.full(15, 0.2), state.seq)
         assert controller.push(frames["command"])
-        assert _until(lambda: len(driver.commands) == 1)
+        assert until(lambda: len(driver.commands) == 1)
     return frames
 
 
@@ -91,7 +82,7 @@ def test_recorded_requests_replayed_after_an_estop_have_no_effect(
             assert not reply.ok and reply.reason == "replayed", op
             assert "replayed: request seq" in reply.error
         assert operator.push(frames["command"])
-        assert _until(lambda: server.counters["rejected_not_controller"] == 1)
+        assert until(lambda: server.counters["rejected_not_controller"] == 1)
         assert server.counters["rejected_replayed"] == 3
         assert operator.status().controller == controller.client  # not locked out
         assert (server.mode, driver.resets, len(driver.commands)) == ("estop", 1, 1)
@@ -115,7 +106,7 @@ def test_recorded_requests_replayed_after_a_restart_have_no_effect(
             assert not reply.ok and reply.reason == "wrong_session", op
             assert reply.session == second.session
         assert probe.push(frames["command"])
-        assert _until(lambda: second.counters["rejected_wrong_session"] == 4)
+        assert until(lambda: second.counters["rejected_wrong_session"] == 4)
         assert (second.mode, driver.resets, len(driver.commands)) == ("disabled", 1, 1)
         probe.session = second.session
         assert probe.status().controller == ""  # nobody took control

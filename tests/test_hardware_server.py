@@ -20,7 +20,7 @@ from reflex_envs.hardware import (
     RobotConnectionError,
     RobotServer,
 )
-from reflex_envs.hardware.probe import Probe
+from reflex_envs.hardware.probe import Probe, until
 from reflex_envs.hardware.protocol import MAX_MESSAGE_BYTES, Codec, CommandMessage
 
 
@@ -96,15 +96,6 @@ def _read_on(client: RobotClient, state) -> None:
         state = client.wait_state(state.seq)
 
 
-def _until(predicate, timeout_s: float = 2.0) -> bool:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.005)
-    return False
-
-
 def test_binds_loopback_and_needs_a_key_elsewhere(driver: RecordingDriver) -> None:
     with RobotServer(driver, port=0) as server:
         assert server.endpoint.startswith("tcp://127.0.0.1:")
@@ -146,7 +137,7 @@ def test_watchdog_holds_within_50_ms_of_the_last_fresh_command(
     qdot = np.full(15, 0.1)
     _stream(client, qdot, 0.2)
     last_command = driver.commands[-1][0]
-    assert _until(lambda: driver.holds and driver.holds[-1] > last_command)
+    assert until(lambda: driver.holds and driver.holds[-1] > last_command)
     delay = driver.holds[-1] - last_command
     assert 0.049 <= delay <= 0.065, delay
     state = client.wait_state()
@@ -206,7 +197,7 @@ def test_bad_messages_are_rejected_counted_and_survived(
         packed(client="intruder"),
     ]
     _push(server.endpoint, frames)
-    assert _until(lambda: server.counters["rejected_wrong_session"] == 1), server.counters
+    assert until(lambda: server.counters["rejected_wrong_session"] == 1), server.counters
     # Stale by age: a command answering a state older than the watchdog.
     old = client.wait_state(state.seq + 12)
     client.send_command(np.zeros(15), state.seq)
@@ -214,7 +205,7 @@ def test_bad_messages_are_rejected_counted_and_survived(
     fresh = client.wait_state(old.seq)
     newer = CommandMessage(server.session, client.client_id, 1000, fresh.seq, np.zeros(15))
     _push(server.endpoint, [codec.encode(newer)])
-    assert _until(lambda: server.counters["commands_accepted"] == 1)
+    assert until(lambda: server.counters["commands_accepted"] == 1)
     client.send_command(np.zeros(15), client.wait_state(fresh.seq).seq)
     with Probe(server.endpoint) as peer:
         reply = peer.send(b"\x92garbage")
@@ -296,7 +287,7 @@ def test_driver_failure_estops_and_is_reported(
 ) -> None:
     client.enable()
     driver.fail_reads = True
-    assert _until(lambda: client.status()["mode"] == "estop")
+    assert until(lambda: client.status()["mode"] == "estop")
     status = client.status()
     assert "encoder bus timeout" in status["last_error"]
     driver.fail_reads = False
@@ -314,7 +305,7 @@ def test_reset_runs_in_the_background_and_estop_still_works(
     client._request("reset")
     assert client.status()["busy"]
     client.estop()
-    assert _until(lambda: not client.status()["busy"])
+    assert until(lambda: not client.status()["busy"])
     assert client.status()["mode"] == "estop"
     with pytest.raises(RobotCommandError, match="busy|e-stopped"):
         client.home()
@@ -326,4 +317,4 @@ def test_a_new_hello_takes_control(client: RobotClient, server: RobotServer) -> 
         other.hello()
         state = client.wait_state()
         client.send_command(np.zeros(15), state.seq)
-        assert _until(lambda: server.counters["rejected_not_controller"] == 1)
+        assert until(lambda: server.counters["rejected_not_controller"] == 1)

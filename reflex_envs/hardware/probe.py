@@ -31,6 +31,16 @@ from reflex_envs.hardware.protocol import (
 from reflex_envs.hardware.transport import ClientSockets, Endpoints, single_frame
 
 
+def until(predicate: Callable[[], bool], timeout_s: float = 2.0) -> bool:
+    """Whether ``predicate()`` became true within ``timeout_s`` [s] (checked every 5 ms)."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return False
+
+
 class Probe:
     """One peer of a robot server at ``endpoint``: its own client id, seqs and sockets.
 
