@@ -292,7 +292,8 @@ def test_driver_failure_estops_and_is_reported(
     assert "encoder bus timeout" in status["last_error"]
     driver.fail_reads = False
     client.enable()
-    assert client.wait_state().mode == "enabled"
+    after = client.status()["seq"]  # states queued from before the failure are older
+    assert client.wait_state(after_seq=after).mode == "enabled"
 
 
 def test_reset_runs_in_the_background_and_estop_still_works(

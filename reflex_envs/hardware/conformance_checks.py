@@ -192,7 +192,8 @@ class Conformance:
         limit_ms = 1e3 * self.info.watchdog_s
         if self.same_clock:  # loopback: the server's stamps are on this host's monotonic clock
             early, late = ((s.robot.stamp_ns - sent) / 1e6 for s in (last_moving, state))
-            ok = early < limit_ms <= late <= limit_ms + 1e3 * self.period_s + 1.0 + self.slack_ms
+            # The watchdog runs from the command's arrival, a little after it was sent.
+            ok = limit_ms <= late <= limit_ms + 1e3 * self.period_s + 1.0 + self.slack_ms
             when = f"the hold fell between samples {early:.1f} and {late:.1f} ms after"
         else:
             ok = seen_ms <= limit_ms + 1e3 * self.period_s + 3.0 + self.slack_ms
