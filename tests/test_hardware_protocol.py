@@ -8,17 +8,10 @@ import pytest
 
 from reflex_envs.hardware.driver import EpisodeOutcome, JointLimits, RobotState
 from reflex_envs.hardware.errors import ProtocolError
-from reflex_envs.hardware.protocol import (
-    MAX_MESSAGE_BYTES,
-    PROTOCOL_VERSION,
-    Codec,
-    CommandMessage,
-    Reply,
-    Request,
-    StateMessage,
-)
+from reflex_envs.hardware.protocol import Codec, CommandMessage, Reply, Request, StateMessage
 from reflex_envs.hardware.safety import clamp_command
 from reflex_envs.hardware.transport import Endpoints, is_loopback
+from reflex_envs.hardware.wire import MAX_MESSAGE_BYTES, PROTOCOL_VERSION
 from reflex_envs.sensors import TactileReading
 
 RNG = np.random.default_rng(7)

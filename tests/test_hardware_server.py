@@ -21,7 +21,8 @@ from reflex_envs.hardware import (
     RobotServer,
 )
 from reflex_envs.hardware.probe import Probe, until
-from reflex_envs.hardware.protocol import MAX_MESSAGE_BYTES, Codec, CommandMessage
+from reflex_envs.hardware.protocol import Codec, CommandMessage
+from reflex_envs.hardware.wire import MAX_MESSAGE_BYTES
 
 
 class RecordingDriver(KinematicDriver):

@@ -13,10 +13,10 @@ from reflex_envs.hardware.env import HardwareGraspEnv
 from reflex_envs.hardware.errors import ProtocolError, RobotCommandError, RobotConnectionError
 from reflex_envs.hardware.kinematic_driver import KinematicDriver
 from reflex_envs.hardware.latency import measure_loopback_latency
-from reflex_envs.hardware.protocol import PROTOCOL_VERSION
 from reflex_envs.hardware.server import RobotServer
 from reflex_envs.hardware.sim_driver import SimDriver
 from reflex_envs.hardware.transport import DEFAULT_ENDPOINT
+from reflex_envs.hardware.wire import PROTOCOL_VERSION
 
 __all__ = [
     "DEFAULT_ENDPOINT",

@@ -13,15 +13,13 @@ from reflex_envs.hardware.errors import ProtocolError, RobotCommandError, RobotC
 from reflex_envs.hardware.protocol import (
     Codec,
     CommandMessage,
-    HelloData,
-    OperationData,
     Reply,
     Request,
     StateMessage,
-    StatusData,
     reply_data,
 )
 from reflex_envs.hardware.transport import DEFAULT_ENDPOINT, ClientSockets, Endpoints, single_frame
+from reflex_envs.hardware.wire import HelloData, OperationData, StatusData
 
 _POLL_INTERVAL_S = 0.01
 """Pause between status requests while waiting for a home or reset to finish [s]."""

@@ -16,14 +16,9 @@ import numpy as np
 from reflex_envs.hardware import conformance_frames as frames
 from reflex_envs.hardware.errors import ProtocolError, RobotConnectionError
 from reflex_envs.hardware.probe import Probe
-from reflex_envs.hardware.protocol import (
-    PROTOCOL_VERSION,
-    HelloData,
-    OperationData,
-    StateMessage,
-    reply_data,
-)
+from reflex_envs.hardware.protocol import StateMessage, reply_data
 from reflex_envs.hardware.transport import is_loopback
+from reflex_envs.hardware.wire import PROTOCOL_VERSION, HelloData, OperationData
 from reflex_envs.sim.robot import JOINTS
 
 _SETTLE_S = 1.0

@@ -11,8 +11,8 @@ import msgspec
 import numpy as np
 
 from reflex_envs.hardware.probe import Probe
-from reflex_envs.hardware.protocol import MAX_MESSAGE_BYTES, PROTOCOL_VERSION
 from reflex_envs.hardware.transport import HARD_MAX_BYTES
+from reflex_envs.hardware.wire import MAX_MESSAGE_BYTES, PROTOCOL_VERSION
 from reflex_envs.sim.robot import JOINTS
 
 if TYPE_CHECKING:

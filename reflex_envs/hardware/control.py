@@ -15,16 +15,10 @@ from reflex_envs.hardware.binding import ClientTable
 from reflex_envs.hardware.driver import RobotDriver
 from reflex_envs.hardware.errors import ProtocolError
 from reflex_envs.hardware.operation import DriverOperation
-from reflex_envs.hardware.protocol import (
-    MAX_ERROR,
-    PROTOCOL_VERSION,
-    Codec,
-    CommandMessage,
-    Reply,
-    Request,
-)
+from reflex_envs.hardware.protocol import Codec, CommandMessage, Reply, Request
 from reflex_envs.hardware.stats import LatencyRecorder
 from reflex_envs.hardware.transport import single_frame
+from reflex_envs.hardware.wire import MAX_ERROR, PROTOCOL_VERSION
 from reflex_envs.sim.robot import JOINTS
 
 _CONTROLLER_OPS = frozenset({"enable", "disable", "home", "reset"})

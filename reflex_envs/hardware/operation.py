@@ -9,7 +9,7 @@ from typing import Any
 
 import msgspec
 
-from reflex_envs.hardware.protocol import Metrics
+from reflex_envs.hardware.wire import Metrics
 
 logger = logging.getLogger(__name__)
 

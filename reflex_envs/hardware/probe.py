@@ -19,16 +19,15 @@ import zmq
 
 from reflex_envs.hardware.errors import ProtocolError
 from reflex_envs.hardware.protocol import (
-    MAC_BYTES,
     Codec,
     CommandMessage,
     Reply,
     Request,
     StateMessage,
-    StatusData,
     reply_data,
 )
 from reflex_envs.hardware.transport import ClientSockets, Endpoints, single_frame
+from reflex_envs.hardware.wire import MAC_BYTES, StatusData
 
 
 def until(predicate: Callable[[], bool], timeout_s: float = 2.0) -> bool:

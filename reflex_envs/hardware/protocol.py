@@ -3,10 +3,9 @@
 Every message is one ZeroMQ frame: a msgpack map with ``"v"`` (:data:`PROTOCOL_VERSION`) and
 ``"type"``, followed, when a shared key is set, by a 32-byte HMAC-SHA256 tag of the map's bytes.
 Arrays travel as (nested) msgpack arrays of floats in :data:`~reflex_envs.sim.robot.JOINTS`
-order; units rad, rad/s, m, N; tactile rows in each fingertip's own frame. The wire schema is
-the msgspec structs below, decoded strictly (an int is never a bool, a float never a string,
-lengths and ranges are part of the types); docs/hardware.md is the specification, and
-:class:`Codec` raises :class:`ProtocolError` on anything it does not allow.
+order; units rad, rad/s, m, N; tactile rows in each fingertip's own frame. The schema is the
+strict msgspec structs of :mod:`~reflex_envs.hardware.wire`; docs/hardware.md is the
+specification, and :class:`Codec` raises :class:`ProtocolError` on anything it does not allow.
 """
 
 from __future__ import annotations
@@ -14,185 +13,30 @@ from __future__ import annotations
 import hashlib
 import hmac
 import re
-import sys
 from dataclasses import dataclass
-from typing import Annotated, Any, ClassVar, Literal, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import msgspec
 import numpy as np
-from msgspec import Meta, Struct
+from msgspec import Struct
 
 from reflex_envs.hardware.driver import EpisodeOutcome, RobotState
 from reflex_envs.hardware.errors import ProtocolError
+from reflex_envs.hardware.wire import (
+    MAC_BYTES,
+    MAX_MESSAGE_BYTES,
+    OP_ARGS,
+    PROTOCOL_VERSION,
+    CommandWire,
+    NoArgs,
+    OutcomeWire,
+    ReplyWire,
+    RequestWire,
+    StateWire,
+    TactileWire,
+    WireStruct,
+)
 from reflex_envs.sensors import TactileReading
-from reflex_envs.sensors.reading import N_FINGERTIPS
-from reflex_envs.sim.robot import JOINTS
-
-PROTOCOL_VERSION = 2
-"""Carried by every message as ``"v"``; a message with another version is rejected."""
-MAX_MESSAGE_BYTES = 16_384
-"""Largest accepted frame [bytes], tag included (a state is ~0.6 kB, a command ~0.3 kB)."""
-MAC_BYTES = 32
-"""Length of the HMAC-SHA256 tag appended to each frame when a shared key is set [bytes]."""
-MAX_TEXT = 64
-"""Longest string anywhere in a message (names, sessions, client ids, metric values) [chars]."""
-MAX_ERROR = 1024
-"""Longest error string (a reply's ``error``, status ``last_error`` / ``op_error``) [chars]."""
-MAX_METRICS = 32
-"""Most entries in an outcome's ``metrics`` or a reset's metadata."""
-OPS = ("hello", "enable", "disable", "home", "reset", "estop", "status")
-"""Control operations (requests on the control channel)."""
-MODES = ("disabled", "enabled", "busy", "estop")
-"""Server modes: commands are applied only when ``"enabled"``; ``"busy"`` during home/reset."""
-_N = len(JOINTS)
-_INT_MAX = 2**63 - 1
-_FLOAT_MAX = sys.float_info.max
-
-# ---------------------------------------------------------------------------- field types
-Finite = Annotated[float, Meta(ge=-_FLOAT_MAX, le=_FLOAT_MAX)]
-"""A finite float (NaN and inf fail the range); an integer is read as its float value."""
-Probability = Annotated[float, Meta(ge=0.0, le=1.0)]
-Count = Annotated[int, Meta(ge=0, le=_INT_MAX)]
-Positive = Annotated[int, Meta(ge=1, le=_INT_MAX)]
-Text = Annotated[str, Meta(max_length=MAX_TEXT)]
-Name = Annotated[str, Meta(min_length=1, max_length=MAX_TEXT)]
-LongText = Annotated[str, Meta(max_length=MAX_ERROR)]
-JointVector = Annotated[list[Finite], Meta(min_length=_N, max_length=_N)]
-Vec3 = Annotated[list[Finite], Meta(min_length=3, max_length=3)]
-Rows = Annotated[list[Vec3], Meta(min_length=N_FINGERTIPS, max_length=N_FINGERTIPS)]
-PerTip = Annotated[list[Probability], Meta(min_length=N_FINGERTIPS, max_length=N_FINGERTIPS)]
-Scalar = None | bool | int | float | Text
-Metrics = Annotated[dict[Text, Scalar], Meta(max_length=MAX_METRICS)]
-Mode = Literal["disabled", "enabled", "busy", "estop"]
-Op = Literal["hello", "enable", "disable", "home", "reset", "estop", "status"]
-
-
-class _Wire(Struct, forbid_unknown_fields=True, frozen=True, kw_only=True):
-    """Base of the wire structs: unknown fields are rejected."""
-
-
-class TactileWire(_Wire, kw_only=True):
-    prob: PerTip
-    point: Rows
-    force: Rows
-
-
-class OutcomeWire(_Wire, kw_only=True):
-    terminated: bool
-    truncated: bool
-    metrics: Metrics
-
-
-class StateWire(_Wire, kw_only=True):
-    v: Literal[PROTOCOL_VERSION] = PROTOCOL_VERSION
-    type: Literal["state"] = "state"
-    session: Name
-    seq: Positive
-    stamp_ns: Count
-    qpos: JointVector
-    qvel: JointVector
-    tactile: TactileWire
-    mode: Mode
-    holding: bool
-    lifting: bool
-    episode: Count
-    cmd_state_seq: Count
-    controller: Text
-    outcome: OutcomeWire | None
-
-
-class CommandWire(_Wire, kw_only=True):
-    v: Literal[PROTOCOL_VERSION] = PROTOCOL_VERSION
-    type: Literal["command"] = "command"
-    session: Name
-    client: Name
-    seq: Positive
-    state_seq: Positive
-    qdot: JointVector
-    lift: bool
-    hold: bool
-
-
-class RequestWire(_Wire, kw_only=True):
-    v: Literal[PROTOCOL_VERSION] = PROTOCOL_VERSION
-    type: Literal["request"] = "request"
-    id: Count
-    op: Op
-    args: dict[Text, Any] = {}
-    session: Text
-    client: Name
-    seq: Positive
-
-
-class ReplyWire(_Wire, kw_only=True):
-    v: Literal[PROTOCOL_VERSION] = PROTOCOL_VERSION
-    type: Literal["reply"] = "reply"
-    id: Count
-    op: Text
-    ok: bool
-    error: LongText | None
-    reason: Text | None
-    session: Name
-    mode: Mode
-    episode: Count
-    data: dict[Text, Any]
-
-
-# Arguments of each op (absent ones take the default) and the data of the replies that carry any.
-class NoArgs(_Wire, kw_only=True):
-    pass
-
-
-class ResetArgs(_Wire, kw_only=True):
-    seed: Count | None = None
-
-
-class StatusArgs(_Wire, kw_only=True):
-    clear_stats: bool = False
-
-
-OP_ARGS: dict[str, type[_Wire]] = {"reset": ResetArgs, "status": StatusArgs}
-"""The argument struct of each op (the others take none: :class:`NoArgs`)."""
-
-
-class HelloData(_Wire, kw_only=True):
-    protocol: Positive
-    client: Name
-    seq: Count
-    driver: Text
-    rate_hz: Annotated[float, Meta(gt=0.0, le=_FLOAT_MAX)]
-    watchdog_s: Annotated[float, Meta(gt=0.0, le=_FLOAT_MAX)]
-    max_state_age: Positive
-    joints: Annotated[list[Name], Meta(min_length=_N, max_length=_N)]
-    q_min: JointVector
-    q_max: JointVector
-    v_max: JointVector
-    keyed: bool
-
-
-class OperationData(_Wire, kw_only=True):
-    op_id: Positive
-
-
-class LatencyData(_Wire, kw_only=True):
-    count: Count
-    p50: Finite | None = None
-    p99: Finite | None = None
-    max: Finite | None = None
-    mean: Finite | None = None
-
-
-class StatusData(_Wire, kw_only=True):
-    busy: bool
-    op_done: Count
-    op_error: LongText | None
-    op_result: Metrics
-    seq: Count
-    holding: bool
-    controller: Text
-    last_error: LongText | None
-    counters: dict[Text, Count]
-    latency_ms: LatencyData
 
 
 # ---------------------------------------------------------------------------- messages
@@ -207,7 +51,7 @@ class StateMessage:
     """
 
     TYPE: ClassVar[str] = "state"
-    WIRE: ClassVar[type[_Wire]] = StateWire
+    WIRE: ClassVar[type[WireStruct]] = StateWire
     session: str
     seq: int
     mode: str
@@ -272,7 +116,7 @@ class CommandMessage:
     """
 
     TYPE: ClassVar[str] = "command"
-    WIRE: ClassVar[type[_Wire]] = CommandWire
+    WIRE: ClassVar[type[WireStruct]] = CommandWire
     session: str
     client: str
     seq: int
@@ -305,7 +149,7 @@ class Request:
     client and session. ``id`` is echoed in the reply."""
 
     TYPE: ClassVar[str] = "request"
-    WIRE: ClassVar[type[_Wire]] = RequestWire
+    WIRE: ClassVar[type[WireStruct]] = RequestWire
     id: int
     op: str
     session: str
@@ -341,7 +185,7 @@ class Reply:
     ``id`` echoes the request's (0 and ``op`` "" when the request could not be read)."""
 
     TYPE: ClassVar[str] = "reply"
-    WIRE: ClassVar[type[_Wire]] = ReplyWire
+    WIRE: ClassVar[type[WireStruct]] = ReplyWire
     id: int
     op: str
     ok: bool
@@ -372,7 +216,7 @@ class Reply:
 
 Message = StateMessage | CommandMessage | Request | Reply
 M = TypeVar("M", StateMessage, CommandMessage, Request, Reply)
-D = TypeVar("D", bound=_Wire)
+D = TypeVar("D", bound=WireStruct)
 
 
 def reply_data(reply: Reply, kind: type[D]) -> D:
