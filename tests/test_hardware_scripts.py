@@ -15,7 +15,13 @@ from pathlib import Path
 import pytest
 
 from reflex_envs.envs.grasp import GraspEnv
-from reflex_envs.hardware import RobotClient, RobotServer, SimDriver, measure_loopback_latency
+from reflex_envs.hardware import (
+    KinematicDriver,
+    RobotClient,
+    RobotServer,
+    SimDriver,
+    measure_loopback_latency,
+)
 from reflex_envs.hardware.control import ERRORS
 from reflex_envs.hardware.joint_table import documented_block, joint_table_markdown
 
@@ -106,6 +112,13 @@ def test_the_sim_server_passes_the_conformance_checker(key: str | None, tmp_path
     assert len(names) == 21 and names["bad HMAC tag"] is (True if key else None)
     assert all(names[n] for n in ("replayed requests after e-stop", "10 kHz command flood"))
     assert proc.returncode == 0, proc.stderr.read()
+
+
+def test_the_checker_says_when_no_server_answers() -> None:
+    with RobotServer(KinematicDriver(), port=0) as server:  # ports that were free
+        endpoint = server.endpoint
+    done = _run("scripts/check_robot_server.py", "--endpoint", endpoint, "--timeout", "0.3")
+    assert done.returncode == 2 and "no reply" in done.stdout
 
 
 def test_the_checker_fails_a_server_with_another_key() -> None:
