@@ -188,3 +188,12 @@ def test_a_flood_costs_at_most_two_decoded_commands_per_cycle(
         accepted, coalesced = counters["commands_accepted"], counters["commands_coalesced"]
         assert accepted <= 2 * cycles + 2 and len(driver.commands) <= 2 * cycles + 2
         assert accepted + coalesced + counters["rejected_stale"] == 2000
+
+
+def test_an_estop_is_never_refused_for_its_session_or_seq(server: RobotServer) -> None:
+    with Probe(server.endpoint, KEY) as operator:
+        frame = operator.request_frame("estop", session="")
+        for _ in range(2):  # the same frame twice: a replayed e-stop can only stop
+            reply = operator.send(frame)
+            assert reply.ok and reply.mode == "estop"
+        assert server.counters["estops"] == 2 and "rejected_replayed" not in server.counters
