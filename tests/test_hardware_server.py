@@ -8,10 +8,9 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 
-import msgpack
+import msgspec
 import numpy as np
 import pytest
-import zmq
 
 from reflex_envs.hardware import (
     KinematicDriver,
@@ -21,8 +20,9 @@ from reflex_envs.hardware import (
     RobotConnectionError,
     RobotServer,
 )
-from reflex_envs.hardware.protocol import MAX_MESSAGE_BYTES, Codec, CommandMessage
-from reflex_envs.hardware.transport import Endpoints
+from reflex_envs.hardware.probe import Probe, until
+from reflex_envs.hardware.protocol import Codec, CommandMessage
+from reflex_envs.hardware.wire import MAX_MESSAGE_BYTES
 
 
 class RecordingDriver(KinematicDriver):
@@ -85,45 +85,16 @@ def _stream(client: RobotClient, qdot: np.ndarray, seconds: float) -> float:
 
 
 def _push(endpoint: str, frames: list[bytes]) -> None:
-    """Send raw frames to the command port from a separate socket."""
-    context = zmq.Context()
-    sock = context.socket(zmq.PUSH)
-    sock.setsockopt(zmq.LINGER, 500)
-    sock.connect(Endpoints.parse(endpoint).command)
-    for frame in frames:
-        sock.send(frame)
-    sock.close()
-    context.term()
-
-
-def _raw_request(endpoint: str, frame: bytes) -> dict:
-    """One raw control request; the decoded reply map."""
-    context = zmq.Context()
-    sock = context.socket(zmq.REQ)
-    sock.setsockopt(zmq.LINGER, 0)
-    sock.connect(Endpoints.parse(endpoint).control)
-    sock.send(frame)
-    try:
-        assert sock.poll(2000), "no reply to a bad request"
-        return msgpack.unpackb(sock.recv())
-    finally:
-        sock.close()
-        context.term()
+    """Send raw frames to the command port from a separate peer."""
+    with Probe(endpoint) as peer:
+        for frame in frames:
+            assert peer.push(frame)
 
 
 def _read_on(client: RobotClient, state) -> None:
     """Read states after ``state`` (those still queued first), at most 1000 (until an error)."""
     for _ in range(1000):
         state = client.wait_state(state.seq)
-
-
-def _until(predicate, timeout_s: float = 2.0) -> bool:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.005)
-    return False
 
 
 def test_binds_loopback_and_needs_a_key_elsewhere(driver: RecordingDriver) -> None:
@@ -135,7 +106,7 @@ def test_binds_loopback_and_needs_a_key_elsewhere(driver: RecordingDriver) -> No
 
 def test_hello_reports_the_robot_and_version(client: RobotClient) -> None:
     info = client.server_info
-    assert info["protocol"] == 1 and info["driver"] == "kinematic" and info["rate_hz"] == 200.0
+    assert info["protocol"] == 2 and info["driver"] == "kinematic" and info["rate_hz"] == 200.0
     assert len(info["joints"]) == 15 and info["watchdog_s"] == 0.05
     state = client.wait_state()
     assert state.mode == "disabled" and state.holding
@@ -167,7 +138,7 @@ def test_watchdog_holds_within_50_ms_of_the_last_fresh_command(
     qdot = np.full(15, 0.1)
     _stream(client, qdot, 0.2)
     last_command = driver.commands[-1][0]
-    assert _until(lambda: driver.holds and driver.holds[-1] > last_command)
+    assert until(lambda: driver.holds and driver.holds[-1] > last_command)
     delay = driver.holds[-1] - last_command
     assert 0.049 <= delay <= 0.065, delay
     state = client.wait_state()
@@ -209,11 +180,11 @@ def test_bad_messages_are_rejected_counted_and_survived(
     client.enable()
     state = client.wait_state()
     codec = Codec()
-    good = CommandMessage(server.session, 1, 1, state.seq, np.zeros(15))
-    wire = {"v": 1, "type": "command", **good.to_wire()}
+    good = CommandMessage(server.session, client.client_id, 1, state.seq, np.zeros(15))
+    wire = msgspec.structs.asdict(good.to_wire())
 
     def packed(**changes: object) -> bytes:
-        return msgpack.packb({**wire, **changes})
+        return msgspec.msgpack.encode({**wire, **changes})
 
     frames = [
         b"\x00not msgpack",
@@ -221,35 +192,42 @@ def test_bad_messages_are_rejected_counted_and_survived(
         packed(v=99),
         packed(qdot=[1.0] * 3),
         packed(qdot=[float("inf")] * 15),
+        packed(qdot=[True] * 15),
+        packed(qdot=["0.1"] * 15),
         packed(session="someone-else"),
-        packed(client=7),
+        packed(client="intruder"),
     ]
     _push(server.endpoint, frames)
-    assert _until(lambda: server.counters["rejected_wrong_session"] == 1)
+    assert until(lambda: server.counters["rejected_wrong_session"] == 1), server.counters
     # Stale by age: a command answering a state older than the watchdog.
     old = client.wait_state(state.seq + 12)
     client.send_command(np.zeros(15), state.seq)
-    # Stale by order: once command #1000 is applied, the client's lower numbers are not.
+    # Replayed: once command #1000 is applied, the client's lower numbers are not.
     fresh = client.wait_state(old.seq)
-    newer = CommandMessage(server.session, 1, 1000, fresh.seq, np.zeros(15))
+    newer = CommandMessage(server.session, client.client_id, 1000, fresh.seq, np.zeros(15))
     _push(server.endpoint, [codec.encode(newer)])
-    assert _until(lambda: server.counters["commands_accepted"] == 1)
+    assert until(lambda: server.counters["commands_accepted"] == 1)
     client.send_command(np.zeros(15), client.wait_state(fresh.seq).seq)
-    reply = _raw_request(server.endpoint, b"\x92garbage")
-    assert not reply["ok"] and "malformed" in reply["error"] and reply["v"] == 1
-    reply = _raw_request(server.endpoint, msgpack.packb({"v": 2, "type": "request", "id": 1}))
-    assert not reply["ok"] and "version" in reply["error"]
+    with Probe(server.endpoint) as peer:
+        reply = peer.send(b"\x92garbage")
+        assert not reply.ok and reply.reason == "malformed" and reply.id == 0
+        reply = peer.send(msgspec.msgpack.encode({"v": 1, "type": "request", "id": 1}))
+        assert not reply.ok and "version" in reply.error
     counters = client.status()["counters"]
-    assert counters["rejected_malformed"] == 4
+    assert counters["rejected_malformed"] == 6
     assert counters["rejected_oversized"] == 1
     assert counters["rejected_wrong_version"] == 2
     assert counters["rejected_wrong_session"] == 1
     assert counters["rejected_not_controller"] == 1
-    assert counters["rejected_stale"] == 2
-    # Still serving: states flow and a client's good commands are applied.
-    client.hello()
-    _stream(client, np.full(15, 0.1), 0.05)
-    assert client.wait_state().robot.qvel[0] == pytest.approx(0.1)
+    assert counters["rejected_stale"] == 1
+    assert counters["rejected_replayed"] == 1
+    # Still serving: states flow and a new client's good commands are applied (this client's
+    # seqs stay below the injected #1000 for the rest of the session: replays).
+    with RobotClient(server.endpoint) as fresh:
+        fresh.hello()
+        fresh.enable()
+        _stream(fresh, np.full(15, 0.1), 0.05)
+        assert fresh.wait_state().robot.qvel[0] == pytest.approx(0.1)
 
 
 def test_dead_server_raises_within_one_second(driver: RecordingDriver) -> None:
@@ -310,12 +288,13 @@ def test_driver_failure_estops_and_is_reported(
 ) -> None:
     client.enable()
     driver.fail_reads = True
-    assert _until(lambda: client.status()["mode"] == "estop")
+    assert until(lambda: client.status()["mode"] == "estop")
     status = client.status()
     assert "encoder bus timeout" in status["last_error"]
     driver.fail_reads = False
     client.enable()
-    assert client.wait_state().mode == "enabled"
+    after = client.status()["seq"]  # states queued from before the failure are older
+    assert client.wait_state(after_seq=after).mode == "enabled"
 
 
 def test_reset_runs_in_the_background_and_estop_still_works(
@@ -328,7 +307,7 @@ def test_reset_runs_in_the_background_and_estop_still_works(
     client._request("reset")
     assert client.status()["busy"]
     client.estop()
-    assert _until(lambda: not client.status()["busy"])
+    assert until(lambda: not client.status()["busy"])
     assert client.status()["mode"] == "estop"
     with pytest.raises(RobotCommandError, match="busy|e-stopped"):
         client.home()
@@ -340,4 +319,4 @@ def test_a_new_hello_takes_control(client: RobotClient, server: RobotServer) -> 
         other.hello()
         state = client.wait_state()
         client.send_command(np.zeros(15), state.seq)
-        assert _until(lambda: server.counters["rejected_not_controller"] == 1)
+        assert until(lambda: server.counters["rejected_not_controller"] == 1)

@@ -1,13 +1,17 @@
-"""Loopback latency of the hardware path: a SimDriver server in another process, the env here."""
+"""Loopback latency of the hardware path: a SimDriver server in another process, the env here;
+and, as the anchor for the same conditions, a bare pyzmq round trip with no protocol at all."""
 
 from __future__ import annotations
 
 import multiprocessing
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
+import zmq
 
 from reflex_envs.hardware.env import HardwareGraspEnv
 from reflex_envs.hardware.errors import RobotConnectionError
@@ -32,8 +36,38 @@ def _serve_sim(conn: Connection, tactile_noise: str, seed: int, lifetime_s: floa
         conn.close()
 
 
+def _spin(stop: Any) -> None:
+    """A busy process: one core's worth of pure-Python work until ``stop`` is set."""
+    while not stop.is_set():
+        sum(range(1000))
+
+
+@contextmanager
+def busy_processes_running(count: int) -> Iterator[None]:
+    """``count`` processes spinning on the CPU while the block runs (stopped, joined after)."""
+    if count < 0:
+        raise ValueError(f"busy_processes must be >= 0, got {count!r}")
+    context = multiprocessing.get_context("spawn")
+    stop = context.Event()
+    spinners = [
+        context.Process(target=_spin, args=(stop,), name="reflex-busy", daemon=True)
+        for _ in range(count)
+    ]
+    for spinner in spinners:
+        spinner.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        for spinner in spinners:
+            spinner.join(5.0)
+            if spinner.is_alive():
+                spinner.terminate()
+                spinner.join(5.0)
+
+
 def measure_loopback_latency(
-    seconds: float = 10.0, tactile_noise: str = "paper", seed: int = 0
+    seconds: float = 10.0, tactile_noise: str = "paper", seed: int = 0, busy_processes: int = 0
 ) -> dict[str, Any]:
     """State-to-command latency and missed cycles over loopback at the sensor rate (200 Hz).
 
@@ -41,7 +75,8 @@ def measure_loopback_latency(
     interpreter) on free 127.0.0.1 ports, connects a :class:`HardwareGraspEnv` and steps it with
     a zero policy for ``seconds`` [s] of wall time, resetting when an episode ends. Every step
     does what a deployment does: decode the state, build the observation (forward kinematics),
-    send the command.
+    send the command. ``busy_processes`` extra processes spin on the CPU meanwhile (the
+    "loaded" condition: each wants a whole core).
 
     Returns:
         ``latency_p50_ms``, ``latency_p99_ms``, ``latency_max_ms``, ``latency_mean_ms``: measured
@@ -50,7 +85,8 @@ def measure_loopback_latency(
         ``missed_share``: of those, states whose command arrived after the next state
         (server's count); ``client_missed_share``: states the env skipped per step received;
         ``late_share``: steps whose command missed the next sample; ``steps``, ``resets``,
-        ``watchdog_holds``, ``overrun_cycles`` (server loop stalls), ``seconds``.
+        ``watchdog_holds``, ``overrun_cycles`` (server loop stalls), ``seconds``,
+        ``busy_processes``.
     """
     if not seconds > 0:
         raise ValueError(f"seconds must be > 0, got {seconds!r}")
@@ -68,7 +104,8 @@ def measure_loopback_latency(
             raise RobotConnectionError(f"sim server process did not start in {_START_TIMEOUT_S} s")
         env = HardwareGraspEnv(ours.recv(), max_episode_seconds=None)
         try:
-            run = _step_for(env, seconds, seed)
+            with busy_processes_running(busy_processes):
+                run = _step_for(env, seconds, seed)
             status = env.client.status()
         finally:
             env.close()
@@ -99,6 +136,7 @@ def measure_loopback_latency(
         "watchdog_holds": counters.get("watchdog_holds", 0),
         "overrun_cycles": counters.get("overrun_cycles", 0),
         "seconds": float(seconds),
+        "busy_processes": busy_processes,
     }
 
 
@@ -118,3 +156,102 @@ def _step_for(env: HardwareGraspEnv, seconds: float, seed: int) -> dict[str, int
             env.reset()
             run["resets"] += 1
     return run
+
+
+def _echo_server(conn: Connection, rate_hz: float, count: int) -> None:
+    """Bare pyzmq: publish a stamp at ``rate_hz``, record when each echo comes back [ns]."""
+    context = zmq.Context()
+    pub, pull = context.socket(zmq.PUB), context.socket(zmq.PULL)
+    try:
+        port = pub.bind_to_random_port("tcp://127.0.0.1")
+        pull_port = pull.bind_to_random_port("tcp://127.0.0.1")
+        conn.send((port, pull_port))
+        conn.recv()  # the echo side is connected
+        latencies, period_ns = [], round(1e9 / rate_hz)
+        next_ns = time.monotonic_ns()
+        for _ in range(count):
+            next_ns += period_ns
+            time.sleep(max(0, next_ns - time.monotonic_ns()) / 1e9)
+            pub.send(time.monotonic_ns().to_bytes(8, "little"))
+            if pull.poll(int(2 * period_ns / 1e6)):
+                stamp = int.from_bytes(pull.recv(), "little")
+                latencies.append(time.monotonic_ns() - stamp)
+        conn.send(latencies)
+    finally:
+        pub.close(0)
+        pull.close(0)
+        context.term()
+
+
+def measure_zmq_round_trip(
+    seconds: float = 10.0, rate_hz: float = 200.0, busy_processes: int = 0
+) -> dict[str, float]:
+    """Bare pyzmq PUB -> SUB -> PUSH -> PULL over loopback between two processes at ``rate_hz``
+    (no msgpack, no protocol, no observation): what the machine allows for the same hop as
+    :func:`measure_loopback_latency`, with as many ``busy_processes``. Returns ``p50_ms``,
+    ``p99_ms``, ``max_ms``, ``count``."""
+    context = multiprocessing.get_context("spawn")
+    ours, theirs = context.Pipe()
+    count = max(1, round(seconds * rate_hz))
+    process = context.Process(target=_echo_server, args=(theirs, rate_hz, count), daemon=True)
+    process.start()
+    zctx = zmq.Context()
+    sub, push = zctx.socket(zmq.SUB), zctx.socket(zmq.PUSH)
+    try:
+        if not ours.poll(_START_TIMEOUT_S):
+            raise RobotConnectionError("echo server process did not start")
+        port, pull_port = ours.recv()
+        sub.setsockopt(zmq.SUBSCRIBE, b"")
+        sub.connect(f"tcp://127.0.0.1:{port}")
+        push.connect(f"tcp://127.0.0.1:{pull_port}")
+        time.sleep(0.3)  # let the subscription reach the publisher
+        with busy_processes_running(busy_processes):
+            ours.send("go")
+            while not ours.poll(0):
+                if sub.poll(100):
+                    push.send(sub.recv())
+        latencies = np.array(ours.recv(), dtype=np.float64) / 1e6
+    finally:
+        sub.close(0)
+        push.close(0)
+        zctx.term()
+        process.join(10.0)
+        if process.is_alive():
+            process.terminate()
+            process.join(5.0)
+    if not len(latencies):
+        return {"count": 0}
+    p50, p99 = np.percentile(latencies, [50, 99])
+    return {"p50_ms": float(p50), "p99_ms": float(p99), "max_ms": float(latencies.max()),
+            "count": len(latencies)}  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``scripts/hardware_latency.py [--seconds S] [--busy N ...]``: the loopback
+    path and the bare pyzmq anchor side by side, once per number of busy processes."""
+    import argparse
+    import os
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("--seconds", type=float, default=10.0, help="per measurement [s]")
+    parser.add_argument("--busy", type=int, nargs="+", default=[0, 1], help="busy processes")
+    args = parser.parse_args(argv)
+    print("| busy processes | load (1 min) | path | p50 [ms] | p99 [ms] | max [ms] | missed |")
+    print("|---|---|---|---|---|---|---|")
+    for busy in args.busy:
+        path = measure_loopback_latency(args.seconds, busy_processes=busy)
+        load = os.getloadavg()[0]
+        print(
+            f"| {busy} | {load:.1f} | loopback (SimDriver server, HardwareGraspEnv) | "
+            f"{path['latency_p50_ms']:.2f} | {path['latency_p99_ms']:.2f} | "
+            f"{path['latency_max_ms']:.2f} | {100 * path['missed_share']:.1f} % |",
+            flush=True,
+        )
+        bare = measure_zmq_round_trip(args.seconds, busy_processes=busy)
+        load = os.getloadavg()[0]
+        print(
+            f"| {busy} | {load:.1f} | bare pyzmq round trip | {bare['p50_ms']:.2f} | "
+            f"{bare['p99_ms']:.2f} | {bare['max_ms']:.2f} | - |",
+            flush=True,
+        )
+    return 0

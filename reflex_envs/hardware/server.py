@@ -3,25 +3,24 @@
 from __future__ import annotations
 
 import logging
-import secrets
 import threading
 import time
-from collections import Counter, deque
-from typing import Any
+from collections import Counter
 
 import numpy as np
 
+from reflex_envs.hardware.binding import ClientTable, new_session
+from reflex_envs.hardware.control import ControlRequests
 from reflex_envs.hardware.driver import RobotDriver
-from reflex_envs.hardware.errors import ProtocolError, RobotCommandError
+from reflex_envs.hardware.errors import ProtocolError
+from reflex_envs.hardware.operation import DriverOperation
 from reflex_envs.hardware.protocol import (
-    PROTOCOL_VERSION,
     Codec,
     CommandMessage,
-    Reply,
-    Request,
     StateMessage,
 )
 from reflex_envs.hardware.safety import clamp_command
+from reflex_envs.hardware.stats import LatencyRecorder
 from reflex_envs.hardware.transport import (
     DEFAULT_HOST,
     DEFAULT_PORT,
@@ -29,21 +28,18 @@ from reflex_envs.hardware.transport import (
     is_loopback,
     single_frame,
 )
-from reflex_envs.sim.robot import JOINTS
 
 logger = logging.getLogger(__name__)
 
 WATCHDOG_S = 0.05
 """Default watchdog [s]: the robot holds this long after the last fresh command."""
-_LATENCY_SAMPLES = 1 << 16
-"""Latency samples kept (5.5 min at 200 Hz); older ones are dropped."""
-_PUBLISH_RING = 64
-"""Publication times kept, by state seq (more than the oldest state a command may answer)."""
 _SHORT_SLEEP_NS = 200_000
 """Longest sleep [ns] in the last millisecond before a cycle (ZeroMQ polls in whole ms)."""
+_COMMAND_DRAIN = 256
+"""Most commands read at once (more than the command socket queues: its RCVHWM is 100)."""
 
 
-class RobotServer:
+class RobotServer(ControlRequests):
     """Serves a :class:`RobotDriver` over the protocol of docs/hardware.md, from one thread.
 
     The loop runs at ``driver.rate_hz``. Each cycle it reads the driver's state and publishes
@@ -55,10 +51,12 @@ class RobotServer:
       keeps each joint inside its position limits (:func:`clamp_command`);
     * a watchdog holds the robot ``watchdog_s`` after the last fresh command;
     * ``estop`` latches until ``enable``; home and reset are refused while e-stopped;
-    * oversized, unauthenticated, malformed, wrong-version, stale (a command answering a state
-      older than the watchdog, or not newer than the last), foreign-session and non-controller
-      messages are dropped and counted in :attr:`counters`; a control request always gets a
-      reply, an error one if it was bad;
+    * every request and command is bound to this instance's random :attr:`session` and to a
+      strictly increasing per-client ``seq`` (:mod:`~reflex_envs.hardware.binding`): replays
+      are refused, also after a restart; only the controller (the last hello) moves the robot;
+    * commands within one period coalesce (latest wins); oversized, unauthenticated, malformed,
+      wrong-version, stale, replayed, foreign-session and non-controller messages are dropped
+      and counted in :attr:`counters`; a control request always gets a reply;
     * a driver exception e-stops the robot and is reported in status (``last_error``).
 
     Use as a context manager (or :meth:`start` / :meth:`close`).
@@ -99,29 +97,26 @@ class RobotServer:
         self._period_ns = round(1e9 / driver.rate_hz)
         self._watchdog_ns = round(watchdog_s * 1e9)
         self._max_age = max(1, round(watchdog_s * driver.rate_hz))
-        self.session = secrets.token_hex(8)
-        """Random id of this server instance; a new one tells clients the server restarted."""
+        self.session = new_session()
+        """Random id of this server instance (32 hex characters); a new one tells clients the
+        server restarted, and nothing recorded under an old one is accepted."""
+        self._clients = ClientTable(self.session)
+        self._controller = ""
+        self._pending: CommandMessage | None = None
+        self._applied_this_cycle = False
         self.counters: Counter[str] = Counter()
         """Events and rejections by name (also in the status reply); see docs/hardware.md."""
         self.last_error: str | None = None
-        self._latencies_ns: deque[int] = deque(maxlen=_LATENCY_SAMPLES)
-        self._published_ns = [0] * _PUBLISH_RING
+        self._latency = LatencyRecorder()
         self._seq = 0
         self._q: np.ndarray | None = None
         self._enabled = False
         self._estopped = False
         self._holding = True
-        self._client = 0
-        self._last_cmd_seq = 0
         self._cmd_state_seq = 0
         self._last_fresh_ns = 0
         self._episode = 0
-        self._op_id = 0
-        self._op_done = 0
-        self._op_error: str | None = None
-        self._op_result: dict[str, Any] = {}
-        self._worker: threading.Thread | None = None
-        self._worker_report: tuple[int, str, dict[str, Any], str | None] | None = None
+        self._operation = DriverOperation()
         self._stop = threading.Event()
         self._sockets = ServerSockets(host, port)
         self._thread = threading.Thread(target=self._run, name="RobotServer", daemon=True)
@@ -137,7 +132,7 @@ class RobotServer:
         """``"estop"``, ``"busy"`` (home/reset running), ``"enabled"`` or ``"disabled"``."""
         if self._estopped:
             return "estop"
-        if self._worker is not None:
+        if self._operation.busy:
             return "busy"
         return "enabled" if self._enabled else "disabled"
 
@@ -154,9 +149,7 @@ class RobotServer:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout_s)
-        worker = self._worker
-        if worker is not None:
-            worker.join(timeout_s)
+        self._operation.join(timeout_s)
         if self._thread.is_alive():
             logger.warning(
                 "RobotServer loop did not stop within %.1f s; sockets left open", timeout_s
@@ -175,9 +168,10 @@ class RobotServer:
         next_ns = time.monotonic_ns()
         while not self._stop.is_set():
             self._serve_until(next_ns)
-            if self._worker is not None:
+            self._take_commands()
+            if self._operation.busy:
                 self._collect_operation()
-            if self._worker is None:
+            if not self._operation.busy:
                 self._cycle()
             next_ns += self._period_ns
             behind = time.monotonic_ns() - next_ns
@@ -196,15 +190,17 @@ class RobotServer:
                 return
             if self._streaming:
                 wait = min(wait, max(0, self._last_fresh_ns + self._watchdog_ns - now))
+            # Once this cycle's command is applied, later ones wait for the cycle's end, where
+            # the newest wins: a flood costs one read per cycle, not one per command.
+            commands = not self._applied_this_cycle
             if wait >= 1_000_000:
-                has_command, has_request = self._sockets.poll(wait // 1_000_000)
+                has_command, has_request = self._sockets.poll(wait // 1_000_000, commands)
             else:
-                has_command, has_request = self._sockets.poll(0)
+                has_command, has_request = self._sockets.poll(0, commands)
                 if not (has_command or has_request):
                     time.sleep(min(wait, _SHORT_SLEEP_NS) / 1e9)
             if has_command:
-                for parts in self._sockets.commands():
-                    self._on_command(parts, time.monotonic_ns())
+                self._take_commands()
             if has_request:
                 self._sockets.reply(self._on_request(self._sockets.request()))
 
@@ -215,11 +211,25 @@ class RobotServer:
 
     def _check_watchdog(self, now_ns: int) -> None:
         if self._streaming and now_ns - self._last_fresh_ns >= self._watchdog_ns:
-            self.counters["watchdog_holds"] += 1
-            self._hold()
+            self._take_commands()  # a fresh one may be waiting (read at the cycle's end)
+            if self._streaming and time.monotonic_ns() - self._last_fresh_ns >= self._watchdog_ns:
+                self.counters["watchdog_holds"] += 1
+                self._hold()
+
+    def _take_commands(self) -> None:
+        """The waiting commands, newest first, until one is accepted (latest wins); the older
+        ones are dropped unread and counted as coalesced."""
+        frames = self._sockets.commands(_COMMAND_DRAIN)
+        for i in range(len(frames) - 1, -1, -1):
+            if self._on_command(frames[i], time.monotonic_ns()):
+                self.counters["commands_coalesced"] += i
+                return
 
     def _cycle(self) -> None:
-        """Read the driver, account for the cycle, publish the state."""
+        """Apply a coalesced command, read the driver, account for the cycle, publish."""
+        pending, self._pending = self._pending, None
+        if pending is not None and self.mode == "enabled":
+            self._apply(pending)
         try:
             robot = self.driver.read_state()
         except Exception as exc:
@@ -238,10 +248,17 @@ class RobotServer:
             holding=self._holding,
             episode=self._episode,
             cmd_state_seq=self._cmd_state_seq,
+            controller=self._controller,
             robot=robot,
         )
-        frame = self._codec.encode(message)
-        self._published_ns[self._seq % _PUBLISH_RING] = time.monotonic_ns()
+        try:  # what the driver reported must be valid protocol (finite, short metrics)
+            frame = self._codec.encode(message, check=True)
+        except ProtocolError as exc:
+            self._seq -= 1
+            self._fault("read_state", exc)
+            return
+        self._latency.published(self._seq, time.monotonic_ns())
+        self._applied_this_cycle = False
         self._sockets.publish(frame)
 
     # ------------------------------------------------------------------ driver calls
@@ -265,6 +282,7 @@ class RobotServer:
         self._estopped = True
         self._enabled = False
         self._holding = True
+        self._pending = None
         try:
             self.driver.estop()
         except Exception as exc:
@@ -275,30 +293,43 @@ class RobotServer:
     def _reject(self, reason: str) -> None:
         self.counters[f"rejected_{reason}"] += 1
 
-    def _on_command(self, parts: list[bytes], now_ns: int) -> None:
+    def _on_command(self, parts: list[bytes], now_ns: int) -> bool:
+        """Check a command in the documented order; accept it (True) or count why not."""
         try:
             command = self._codec.decode(single_frame(parts), CommandMessage)
         except ProtocolError as exc:
             self._reject(exc.reason)
-            return
+            return False
         if command.session != self.session:
             self._reject("wrong_session")
-            return
-        if command.client != self._client:
+            return False
+        if command.client != self._controller:
             self._reject("not_controller")
-            return
+            return False
+        if self._clients.check(command.session, command.client, command.seq, True) is not None:
+            self._reject("replayed")
+            return False
         if self.mode != "enabled":
             self.counters["ignored_not_enabled"] += 1
-            return
-        age = self._seq - command.state_seq
-        if command.seq <= self._last_cmd_seq or not 0 <= age <= self._max_age:
+            return False
+        if not 0 <= self._seq - command.state_seq <= self._max_age:
             self._reject("stale")
-            return
-        self._last_cmd_seq = command.seq
-        self._cmd_state_seq = command.state_seq
+            return False
         self._last_fresh_ns = now_ns
         self.counters["commands_accepted"] += 1
-        self._latencies_ns.append(now_ns - self._published_ns[command.state_seq % _PUBLISH_RING])
+        if self._applied_this_cycle:  # a second command within one period: latest wins
+            if self._pending is not None:
+                self.counters["commands_coalesced"] += 1
+            self._pending = command
+        else:
+            self._latency.answered(command.state_seq, now_ns)
+            self._apply(command)
+        return True
+
+    def _apply(self, command: CommandMessage) -> None:
+        """Hand a fresh command to the driver (clamped), or hold for a ``hold`` command."""
+        self._applied_this_cycle = True
+        self._cmd_state_seq = command.state_seq
         if command.hold:
             if not self._holding:
                 self._hold()
@@ -312,145 +343,6 @@ class RobotServer:
         except Exception as exc:
             self._fault("command", exc)
 
-    # ------------------------------------------------------------------ control
-    def _on_request(self, parts: list[bytes]) -> bytes:
-        """The reply frame to a request frame (an error reply when the request is bad)."""
-        try:
-            request = self._codec.decode(single_frame(parts), Request)
-        except ProtocolError as exc:
-            self._reject(exc.reason)
-            return self._reply(0, "", False, f"rejected ({exc.reason}): {exc}", {})
-        handler = getattr(self, f"_op_{request.op}")
-        try:
-            data = handler(**request.args)
-        except RobotCommandError as exc:
-            return self._reply(request.id, request.op, False, str(exc), {})
-        return self._reply(request.id, request.op, True, None, data)
-
-    def _reply(self, rid: int, op: str, ok: bool, error: str | None, data: dict) -> bytes:
-        reply = Reply(rid, op, ok, error, self.session, self.mode, self._episode, data)
-        return self._codec.encode(reply)
-
-    def _refuse_if_busy(self) -> None:
-        if self._worker is not None:
-            raise RobotCommandError("busy: a home or reset is running")
-
-    def _op_hello(self) -> dict[str, Any]:
-        """Make the caller the controlling client (commands from earlier clients are dropped)."""
-        self._client += 1
-        self._last_cmd_seq = 0
-        limits = self._limits
-        return {
-            "protocol": PROTOCOL_VERSION,
-            "client": self._client,
-            "driver": self.driver.name,
-            "rate_hz": float(self.driver.rate_hz),
-            "watchdog_s": self.watchdog_s,
-            "joints": list(JOINTS),
-            "q_min": limits.q_min.tolist(),
-            "q_max": limits.q_max.tolist(),
-            "v_max": limits.v_max.tolist(),
-            "keyed": self._codec.key is not None,
-        }
-
-    def _op_enable(self) -> dict[str, Any]:
-        self._refuse_if_busy()
-        try:
-            self.driver.enable()
-        except Exception as exc:
-            self._fault("enable", exc)
-            raise RobotCommandError(self.last_error) from None
-        self._estopped = False
-        self._enabled = True
-        self._holding = True  # until the first fresh command
-        return {}
-
-    def _op_disable(self) -> dict[str, Any]:
-        self._refuse_if_busy()
-        self._enabled = False
-        self._hold()
-        return {}
-
-    def _op_estop(self) -> dict[str, Any]:
-        self.counters["estops"] += 1
-        self._estop()
-        return {}
-
-    def _op_home(self) -> dict[str, Any]:
-        return self._start_operation("home", None)
-
-    def _op_reset(self, seed: int | None = None) -> dict[str, Any]:
-        return self._start_operation("reset", seed)
-
-    def _op_status(self, clear_stats: bool = False) -> dict[str, Any]:
-        data = {
-            "busy": self._worker is not None,
-            "op_done": self._op_done,
-            "op_error": self._op_error,
-            "op_result": self._op_result,
-            "seq": self._seq,
-            "holding": self._holding,
-            "last_error": self.last_error,
-            "counters": dict(self.counters),
-            "latency_ms": self.latency_summary_ms(),
-        }
-        if clear_stats:
-            self.counters.clear()
-            self._latencies_ns.clear()
-        return data
-
     def latency_summary_ms(self) -> dict[str, float]:
-        """State-to-command latency [ms] over the kept samples: from a state's publication to
-        the arrival of the command answering it. Keys count, p50, p99, max, mean."""
-        if not self._latencies_ns:
-            return {"count": 0}
-        a = np.array(self._latencies_ns) / 1e6
-        p50, p99 = np.percentile(a, [50, 99])
-        return {
-            "count": len(a),
-            "p50": float(p50),
-            "p99": float(p99),
-            "max": float(a.max()),
-            "mean": float(a.mean()),
-        }
-
-    # ------------------------------------------------------------------ home / reset worker
-    def _start_operation(self, op: str, seed: int | None) -> dict[str, Any]:
-        if self._estopped:
-            raise RobotCommandError("e-stopped: send enable first")
-        self._refuse_if_busy()
-        self._enabled = False
-        self._holding = True
-        self._op_id += 1
-        self._worker = threading.Thread(
-            target=self._operate,
-            args=(self._op_id, op, seed),
-            name=f"RobotServer-{op}",
-            daemon=True,
-        )
-        self._worker.start()
-        return {"op_id": self._op_id}
-
-    def _operate(self, op_id: int, op: str, seed: int | None) -> None:
-        """Worker thread: the driver's blocking home or reset."""
-        try:
-            result = self.driver.home() if op == "home" else self.driver.reset(seed)
-            report = (op_id, op, dict(result or {}), None)
-        except Exception as exc:
-            logger.error("driver.%s failed: %r", op, exc)
-            report = (op_id, op, {}, f"driver.{op} failed: {exc!r}")
-        self._worker_report = report
-
-    def _collect_operation(self) -> None:
-        """Loop thread: take the worker's result once it has finished."""
-        if self._worker.is_alive():
-            return
-        self._worker.join()
-        self._worker = None
-        op_id, op, result, error = self._worker_report
-        self._op_done, self._op_result, self._op_error = op_id, result, error
-        if op == "reset" and error is None:
-            self._episode += 1
-        if error is not None:
-            self.counters["driver_errors"] += 1
-            self.last_error = error
+        """State-to-command latency [ms] (:meth:`LatencyRecorder.summary_ms`)."""
+        return self._latency.summary_ms()
