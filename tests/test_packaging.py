@@ -39,6 +39,25 @@ def test_make_from_a_bare_interpreter_elsewhere(tmp_path: Path) -> None:
     assert "contact_point" in done.stdout
 
 
+def test_import_and_make_load_neither_pinocchio_nor_policies(tmp_path: Path) -> None:
+    """Pinocchio (and coal) load only when their kinematics backend is asked for."""
+    code = (
+        "import sys, gymnasium as gym, reflex_envs; "
+        "gym.make('ReflexEnvs/Grasp-v0').reset(seed=0); "
+        "print(sorted(m for m in ('pinocchio', 'coal', 'policies') if m in sys.modules)); "
+        "from reflex_envs.control import PinocchioKinematics; "
+        "print(PinocchioKinematics.__module__, 'pinocchio' in sys.modules)"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == [
+        "[]",
+        "reflex_envs.control.kinematics.pinocchio_backend True",
+    ]
+
+
 def test_assets_are_found_through_the_package() -> None:
     from importlib.resources import files
 

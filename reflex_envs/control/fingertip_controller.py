@@ -7,15 +7,15 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from reflex_envs.control.angular_velocity_task import AngularVelocityTask
-from reflex_envs.control.collision_pairs import DEFAULT_COLLISION_PAIRS
-from reflex_envs.control.default_limits import default_limits
-from reflex_envs.control.kinematics import GeomPair
-from reflex_envs.control.linear_velocity_task import LinearVelocityTask
-from reflex_envs.control.mujoco_kinematics import MujocoKinematics
-from reflex_envs.control.posture_task import PostureTask
+from reflex_envs.control.kinematics.interface import GeomPair
+from reflex_envs.control.kinematics.mujoco_backend import MujocoKinematics
+from reflex_envs.control.limits.collision_pairs import DEFAULT_COLLISION_PAIRS
+from reflex_envs.control.limits.default_limits import default_limits
 from reflex_envs.control.qp import PIQP, QPResult, ReflexQP
 from reflex_envs.control.reach import Reach
+from reflex_envs.control.tasks.angular_velocity_task import AngularVelocityTask
+from reflex_envs.control.tasks.linear_velocity_task import LinearVelocityTask
+from reflex_envs.control.tasks.posture_task import PostureTask
 from reflex_envs.sim.robot import FINGERTIPS, RobotInfo
 
 

@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import piqp
 
-from reflex_envs.control.kinematics import Kinematics
-from reflex_envs.control.limit import Constraint, Limit
-from reflex_envs.control.task import Task
+from reflex_envs.control.kinematics.interface import Kinematics
+from reflex_envs.control.limits.limit import Constraint, Limit
+from reflex_envs.control.tasks.task import Task
 
 if TYPE_CHECKING:
     import qpsolvers

@@ -12,12 +12,12 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from reflex_envs.control.angular_velocity_task import AngularVelocityTask
-from reflex_envs.control.kinematics import Kinematics
-from reflex_envs.control.limit import Limit
-from reflex_envs.control.linear_velocity_task import LinearVelocityTask
-from reflex_envs.control.posture_task import PostureTask
+from reflex_envs.control.kinematics.interface import Kinematics
+from reflex_envs.control.limits.limit import Limit
 from reflex_envs.control.qp import PIQP, QPResult, ReflexQP
+from reflex_envs.control.tasks.angular_velocity_task import AngularVelocityTask
+from reflex_envs.control.tasks.linear_velocity_task import LinearVelocityTask
+from reflex_envs.control.tasks.posture_task import PostureTask
 from reflex_envs.sim.robot import FINGERTIPS
 
 

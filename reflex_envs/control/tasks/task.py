@@ -7,7 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from reflex_envs.control.kinematics import Kinematics
+from reflex_envs.control.kinematics.interface import Kinematics
 
 
 class Objective(NamedTuple):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from reflex_envs.control.kinematics import GeomPair
+from reflex_envs.control.kinematics.interface import GeomPair
 from reflex_envs.sim.robot import FINGERTIPS
 
 TABLE_GEOM = "table"

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from reflex_envs.control.kinematics import GeomPair, PairDistances, lookup, validate_pairs
+from reflex_envs.control.kinematics.interface import GeomPair, PairDistances, lookup, validate_pairs
 from reflex_envs.sim.robot import JOINTS, robot_xml_path
 
 _WORLD = pin.LOCAL_WORLD_ALIGNED

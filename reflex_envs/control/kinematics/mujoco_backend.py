@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from reflex_envs.control.kinematics import GeomPair, PairDistances, lookup, validate_pairs
+from reflex_envs.control.kinematics.interface import GeomPair, PairDistances, lookup, validate_pairs
 from reflex_envs.sim.robot import JOINTS
 
 MAX_DISTANCE = 10.0

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from reflex_envs.control.collision_limit import CollisionLimit
-from reflex_envs.control.collision_pairs import DEFAULT_COLLISION_PAIRS
-from reflex_envs.control.joint_position_limit import JointPositionLimit
-from reflex_envs.control.joint_velocity_limit import JointVelocityLimit
-from reflex_envs.control.kinematics import GeomPair
-from reflex_envs.control.limit import Limit
+from reflex_envs.control.kinematics.interface import GeomPair
+from reflex_envs.control.limits.collision_limit import CollisionLimit
+from reflex_envs.control.limits.collision_pairs import DEFAULT_COLLISION_PAIRS
+from reflex_envs.control.limits.joint_position_limit import JointPositionLimit
+from reflex_envs.control.limits.joint_velocity_limit import JointVelocityLimit
+from reflex_envs.control.limits.limit import Limit
 from reflex_envs.sim.robot import RobotInfo
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from reflex_envs.control.site_velocity_task import SiteVelocityTask
+from reflex_envs.control.tasks.site_velocity_task import SiteVelocityTask
 
 
 class AngularVelocityTask(SiteVelocityTask):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from reflex_envs.control.kinematics import Kinematics
-from reflex_envs.control.limit import Constraint, Limit, check_horizon
+from reflex_envs.control.kinematics.interface import Kinematics
+from reflex_envs.control.limits.limit import Constraint, Limit, check_horizon
 from reflex_envs.sim.robot import RobotInfo
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from reflex_envs.control.kinematics import Kinematics
-from reflex_envs.control.task import Residual, Task
+from reflex_envs.control.kinematics.interface import Kinematics
+from reflex_envs.control.tasks.task import Residual, Task
 
 
 class PostureTask(Task):

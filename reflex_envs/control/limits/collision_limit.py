@@ -6,9 +6,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from reflex_envs.control.collision_pairs import DEFAULT_COLLISION_PAIRS
-from reflex_envs.control.kinematics import GeomPair, Kinematics, validate_pairs
-from reflex_envs.control.limit import Constraint, Limit, check_horizon
+from reflex_envs.control.kinematics.interface import GeomPair, Kinematics, validate_pairs
+from reflex_envs.control.limits.collision_pairs import DEFAULT_COLLISION_PAIRS
+from reflex_envs.control.limits.limit import Constraint, Limit, check_horizon
 
 
 class CollisionLimit(Limit):
