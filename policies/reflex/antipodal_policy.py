@@ -36,8 +36,13 @@ class AntipodalPolicy:
     def reset(self) -> None:
         """No internal state between steps; present for the policy interface."""
 
+    def field(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """The method's field, eq. (4) or (8), at (m, 3) contacts and their normals (world
+        frame), before the action clipping; in m x action units (see the class docstring)."""
+        return self._field(points, normals, self.speed)
+
     def _act(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
-        v = self._field(points.astype(float), normals.astype(float), self.speed)
+        v = self.field(points.astype(float), normals.astype(float))
         peak = np.abs(v).max()
         return (v / peak if peak > 1.0 else v).astype(np.float32)
 

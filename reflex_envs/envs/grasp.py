@@ -25,6 +25,7 @@ from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.envs.pregrasp import EpisodeSetup, sample_setup
 from reflex_envs.envs.validation import validate_action
 from reflex_envs.geometry import grasp_angles
+from reflex_envs.rendering import check_rendering
 from reflex_envs.sensors import TactileNoise, TactileReading, TactileSensor, ideal_reading
 from reflex_envs.sim.objects import (
     FAMILIES,
@@ -166,6 +167,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
                 f"got {render_mode!r}"
             )
+        check_rendering(render_mode)
         self.families = families
         self.sizes = sizes
         self.pregrasp_error = float(pregrasp_error)

@@ -1,0 +1,155 @@
+"""Benchmark policies x Grasp envs x seeds: lift success and the grasp angle at lift.
+
+Episode k of every env uses seed ``--seed + k`` for every policy, in a fresh env with a fresh
+policy, so results are identical whatever ``--workers``. Each env draws its object (family,
+size, pose, pre-grasp error) at random from the seed, so families are not exactly balanced.
+Per policy and object family the table gives the episodes, the lift success rate, the median
+and IQR of the true mean angle 0.5(phi_1 + phi_2) at the lift request [deg], the median time of
+the lift request [s] and the median object displacement before it [m]. Episodes without a lift
+request count as failures and are left out of the angle and time medians ("-": undefined; JSON
+null).
+
+Policies (``--policies``, comma-separated specs): vanilla, pgd, cfgd (the paper's reflex
+controller), close25, close10 (the scripted pinch closer, ``policies.PinchClosePolicy``, lifting
+below 25 or 10 deg), PATH.zip or ALGO:PATH.zip (Stable-Baselines3; with the PATH.json of
+reflex-train, its wrappers), MODULE:ATTR (a policy object or a callable returning one),
+or a model name of ``policies.learned``. After the table, the episodes' outcomes: lift test
+(held or dropped), time limit without a lift request, knocked away, physics diverged.
+
+``--plots DIR`` writes
+    fig9_angle_at_lift.png     true mean angle at lift per object family, one box per policy
+    fig12_angle_over_time.png  true mean angle over time of the first --trace-episodes episodes
+                               per policy and env; red dots: both fingertips touch; dashed: lift
+    fig10_key_frames.png       frames of the cfgd policy (else the first policy), re-run on
+                               its first successful (else first) episode of each family:
+                               before closing, first contact, lift request, after the lift
+
+    reflex-benchmark                                   # vanilla, pgd, cfgd; Grasp-v0
+    reflex-benchmark --workers 2 --json results/benchmark.json --plots docs/figures
+    reflex-benchmark --policies cfgd,ppo:models/ppo.zip \\
+        --envs ReflexEnvs/GraspTorus-v0,ReflexEnvs/GraspSuperquadric-v0 --episodes 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import reflex_envs
+from reflex_envs.benchmarking import (
+    EpisodeRecord,
+    PolicySpecError,
+    benchmark_jobs,
+    episode_env_kwargs,
+    format_outcomes,
+    format_table,
+    results_json,
+    run_jobs,
+    summarize,
+    valid_specs,
+)
+from reflex_envs.cli import docstring_parser
+from reflex_envs.sensors import PRESETS
+
+DEFAULT_POLICIES = "vanilla,pgd,cfgd"
+DEFAULT_ENVS = "ReflexEnvs/Grasp-v0"
+FIG9, FIG12, FIG10 = "fig9_angle_at_lift.png", "fig12_angle_over_time.png", "fig10_key_frames.png"
+FRAME_POLICY = "cfgd"
+"""The policy of Fig. 10 when it is benchmarked (else the first one)."""
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = docstring_parser(__doc__)
+    parser.add_argument(
+        "--policies", default=DEFAULT_POLICIES, help=f"comma-separated: {', '.join(valid_specs())}"
+    )
+    parser.add_argument("--envs", default=DEFAULT_ENVS, help="comma-separated env ids")
+    parser.add_argument("--episodes", type=int, default=45, help="episodes (seeds) per env")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    parser.add_argument(
+        "--tactile-noise", default="paper", choices=sorted(PRESETS), help="sensor noise preset"
+    )
+    parser.add_argument("--pregrasp-error", type=float, default=1.0, help="0: perfect pre-grasp")
+    parser.add_argument("--trace-episodes", type=int, default=3, help="episodes in Fig. 12")
+    parser.add_argument("--json", type=Path, help="write the results here")
+    parser.add_argument("--plots", type=Path, help="write Fig. 9, 10, 12-like figures here")
+    parser.add_argument(
+        "--balance-sizes", action="store_true",
+        help="episode k uses paper size k %% 5 only: equal episodes per object size",
+    )  # fmt: skip
+    parser.add_argument("--smoke", action="store_true", help="tiny run: 1 episode, small frames")
+    args = parser.parse_args(argv)
+    args.policies = [p.strip() for p in args.policies.split(",") if p.strip()]
+    args.envs = [e.strip() for e in args.envs.split(",") if e.strip()]
+    if args.smoke:
+        args.episodes, args.trace_episodes = 1, 1
+    if args.episodes < 1 or args.workers < 1:
+        parser.error("--episodes and --workers must be at least 1")
+    if args.plots and args.trace_episodes < 1:
+        parser.error("--plots needs --trace-episodes of at least 1 (Fig. 12)")
+    return args
+
+
+def write_plots(records: list[EpisodeRecord], args: argparse.Namespace, env_kwargs: dict) -> None:
+    """Fig. 9, 12 and 10 into ``args.plots`` (Fig. 10 re-runs one episode per family)."""
+    from reflex_envs.benchmarking.figures import (
+        plot_angle_at_lift,
+        plot_angle_traces,
+        plot_key_frames,
+    )
+    from reflex_envs.benchmarking.frames import capture_key_frames, representative_episodes
+
+    plot_angle_at_lift(records, args.plots / FIG9)
+    plot_angle_traces(records, args.plots / FIG12)
+    policy = FRAME_POLICY if FRAME_POLICY in args.policies else args.policies[0]
+    size = (160, 120) if args.smoke else (320, 240)
+    episodes = representative_episodes([r for r in records if r.policy == policy])
+    strips = [
+        capture_key_frames(
+            r.env, policy, r.seed,
+            episode_env_kwargs(env_kwargs, r.seed - args.seed, args.balance_sizes), *size,
+        )  # fmt: skip
+        for r in episodes
+    ]
+    plot_key_frames(strips, args.plots / FIG10, f"{policy}: one episode per object family")
+    print(f"figures in {args.plots}: {FIG9}, {FIG12}, {FIG10}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    env_kwargs = {"tactile_noise": args.tactile_noise, "pregrasp_error": args.pregrasp_error}
+    try:
+        jobs = benchmark_jobs(args.policies, args.envs, args.episodes, args.seed, env_kwargs,
+                              args.trace_episodes, args.balance_sizes)  # fmt: skip
+    except (PolicySpecError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    start = time.perf_counter()
+    records = run_jobs(jobs, args.workers, progress=True)
+    wall = time.perf_counter() - start
+    print(format_table(summarize(records, by_family=True)))
+    print("\nHow the episodes ended (held / dropped: the lift test ran)\n")
+    print(format_outcomes(records))
+    print(f"\n{len(records)} episodes in {wall:.0f} s ({args.workers} worker(s)); angle and time "
+          "medians over episodes with a lift request; '-': undefined")  # fmt: skip
+    if args.json:
+        settings = {
+            "policies": args.policies, "envs": args.envs, "episodes": args.episodes,
+            "balance_sizes": args.balance_sizes,
+            "seed": args.seed, **env_kwargs, "reflex_envs_version": reflex_envs.__version__,
+        }  # fmt: skip
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        document = results_json(records, settings)
+        args.json.write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
+        print(f"results in {args.json}")
+    if args.plots:
+        write_plots(records, args, env_kwargs)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,237 @@
+"""Reproduce Table I of the paper: PGD vs CFGD antipodal convergence on analytic surfaces.
+
+Each trial draws a random surface and two random contact points from one seed (trial k uses
+seed ``--seed + k``); PGD and CFGD start from the very same surface and points. A trial converges
+when ReflexEnvs/Antipodal-v0 terminates (f = phi_1 + phi_2 below its tolerance) before the time
+limit. ``--plots DIR`` also draws the Fig. 6-like trajectories and, if one is found, a Fig. 7-like
+CFGD failure.
+
+    reflex-table1                      # 100 trials per shape
+    reflex-table1 --trials 20 --json results/table1.json --plots docs/figures
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+from reflex_envs.benchmarking import resolve_policy
+from reflex_envs.evaluation import EpisodeResult, Policy, run_episode
+
+ENV_ID = "ReflexEnvs/Antipodal-v0"
+SHAPES = ("ellipsoid", "superquadric", "torus")
+METHODS = ("pgd", "cfgd")
+PAPER = {"pgd": (1, 12, 2), "cfgd": (100, 99, 99)}  # Table I of the paper [%]
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--trials", type=int, default=100, help="random initialisations per shape")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial")
+    parser.add_argument("--shapes", default=",".join(SHAPES), help="comma-separated families")
+    parser.add_argument("--methods", default=",".join(METHODS), help="comma-separated: pgd,cfgd")
+    parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    parser.add_argument("--json", type=Path, help="write {shape: {method: rate}} here")
+    parser.add_argument("--plots", type=Path, help="write Fig. 6 / Fig. 7-like figures here")
+    args = parser.parse_args(argv)
+    args.shapes = tuple(s.strip() for s in args.shapes.split(",") if s.strip())
+    unknown = set(args.shapes) - set(SHAPES)
+    if unknown:
+        parser.error(f"unknown shapes {sorted(unknown)}; valid: {', '.join(SHAPES)}")
+    args.methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    if not args.methods or set(args.methods) - set(METHODS):
+        parser.error(f"--methods takes a subset of {', '.join(METHODS)}, got {args.methods}")
+    if args.trials < 1:
+        parser.error("--trials must be at least 1")
+    return args
+
+
+def antipodal_policy(method: str) -> Policy:
+    """The paper's ``method`` ("pgd" or "cfgd") on Antipodal-v0, from the policy registry."""
+    return resolve_policy(f"antipodal_{method}")
+
+
+def run_trial(shape: str, method: str, seed: int, record: bool = False) -> EpisodeResult:
+    """One episode of ``method`` on a ``shape`` surface drawn from ``seed``."""
+    env = gym.make(ENV_ID, shape=shape)
+    try:
+        return run_episode(env, antipodal_policy(method), seed=seed, record=record)
+    finally:
+        env.close()
+
+
+def _run_chunk(shape: str, method: str, seeds: list[int]) -> list[bool]:
+    env = gym.make(ENV_ID, shape=shape)
+    policy = antipodal_policy(method)
+    out = [run_episode(env, policy, seed=s).is_success for s in seeds]
+    env.close()
+    return out
+
+
+def convergence(
+    shapes: tuple[str, ...], methods: tuple[str, ...], seeds: list[int], workers: int
+) -> dict[str, dict[str, list[bool]]]:
+    """Success of every (shape, method, seed); chunked so that progress shows as it goes."""
+    chunk = 10
+    jobs = [
+        (shape, method, seeds[i : i + chunk])
+        for shape in shapes
+        for method in methods
+        for i in range(0, len(seeds), chunk)
+    ]
+    results: dict[str, dict[str, list[bool]]] = {s: {m: [] for m in methods} for s in shapes}
+    with tqdm(total=len(jobs), unit="chunk", desc="Table I") as bar:
+        if workers > 1:
+            with ProcessPoolExecutor(workers) as pool:
+                futures = [pool.submit(_run_chunk, *job) for job in jobs]
+                outcomes = []
+                for fut in futures:
+                    outcomes.append(fut.result())
+                    bar.update()
+        else:
+            outcomes = []
+            for job in jobs:
+                outcomes.append(_run_chunk(*job))
+                bar.update()
+    for (shape, method, _), outcome in zip(jobs, outcomes, strict=True):
+        results[shape][method].extend(outcome)
+    return results
+
+
+def print_table(rates: dict[str, dict[str, float]], trials: int) -> None:
+    """The Table I grid, measured rows first, then the paper's."""
+    shapes = list(rates)
+    column = {s: i for i, s in enumerate(SHAPES)}
+    rows = [(m.upper(), [100 * rates[s][m] for s in shapes]) for m in rates[shapes[0]]]
+    rows += [(f"{m.upper()} (paper)", [PAPER[m][column[s]] for s in shapes]) for m in METHODS]
+    print(f"\nConvergence rates (%) of PGD and CFGD over {trials} random initialisations")
+    print(" " * 14 + "".join(s.capitalize().rjust(14) for s in shapes))
+    for name, values in rows:
+        print(name.ljust(14) + "".join(f"{_percent(v)} %".rjust(14) for v in values))
+
+
+def _percent(value: float) -> str:
+    """Whole percentages as integers (like the paper), others to two decimals (99.95, not 100)."""
+    return f"{value:.0f}" if value == round(value) else f"{value:.2f}".rstrip("0")
+
+
+def plot_figures(outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], out: Path) -> None:
+    """Fig. 6: PGD and CFGD on each shape's first trial where PGD stalls; Fig. 7: a CFGD failure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    shapes = list(outcomes)
+    if set(METHODS) <= set(outcomes[shapes[0]]):
+        _plot_fig6(plt, outcomes, seeds, out)
+    if "cfgd" in outcomes[shapes[0]]:
+        _plot_fig7(plt, outcomes, seeds, out)
+
+
+def _plot_fig6(
+    plt, outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], out: Path
+) -> None:
+    shapes = list(outcomes)
+    fig = plt.figure(figsize=(4.2 * len(shapes), 8.4))
+    for col, shape in enumerate(shapes):
+        pgd, cfgd = outcomes[shape]["pgd"], outcomes[shape]["cfgd"]
+        pick = next((k for k in range(len(seeds)) if cfgd[k] and not pgd[k]), 0)
+        for row, method in enumerate(METHODS):
+            ax = fig.add_subplot(2, len(shapes), row * len(shapes) + col + 1, projection="3d")
+            result = run_trial(shape, method, seeds[pick], record=True)
+            _draw_episode(ax, shape, seeds[pick], result)
+            ax.set_title(
+                f"{method.upper()} on the {shape} (seed {seeds[pick]})\n"
+                f"f: {_f_deg(result, 0):.0f}° → {_f_deg(result, -1):.1f}° in {result.steps} steps",
+                fontsize=9,
+            )
+    fig.suptitle("Contact trajectories (blue: finger 1, orange: finger 2); green = antipodal")
+    fig.tight_layout()
+    fig.savefig(out / "fig6_pgd_vs_cfgd.png", dpi=110)
+    plt.close(fig)
+    print(f"wrote {out / 'fig6_pgd_vs_cfgd.png'}")
+
+
+def _plot_fig7(
+    plt, outcomes: dict[str, dict[str, list[bool]]], seeds: list[int], out: Path
+) -> None:
+    """The CFGD run that ended farthest from antipodal, if any run failed."""
+    failures = [
+        (s, seeds[k]) for s in outcomes for k, ok in enumerate(outcomes[s]["cfgd"]) if not ok
+    ]
+    print(f"{len(failures)} CFGD runs did not converge: {failures[:10]}")
+    if not failures:
+        return
+    runs = [
+        (shape, seed, run_trial(shape, "cfgd", seed, record=True)) for shape, seed in failures[:10]
+    ]
+    shape, seed, result = max(runs, key=lambda run: run[2].final_info["f"])
+    fig = plt.figure(figsize=(5, 5))
+    ax = fig.add_subplot(projection="3d")
+    _draw_episode(ax, shape, seed, result)
+    phi = result.final_info["grasp_angle_deg"]
+    ax.set_title(
+        f"CFGD non-convergence on the {shape} (seed {seed})\n"
+        f"after {result.steps} steps: phi = {phi[0]:.1f}°, {phi[1]:.1f}°",
+        fontsize=9,
+    )
+    fig.savefig(out / "fig7_cfgd_failure.png", dpi=110)
+    plt.close(fig)
+    print(f"wrote {out / 'fig7_cfgd_failure.png'}")
+
+
+def _f_deg(result: EpisodeResult, index: int) -> float:
+    return float(np.rad2deg(result.observations[index]["grasp_angle"].sum()))
+
+
+def _draw_episode(ax, shape: str, seed: int, result: EpisodeResult) -> None:
+    env = gym.make(ENV_ID, shape=shape).unwrapped
+    env.reset(seed=seed)  # the same surface the episode ran on
+    x, y, z = env.surface.mesh(36)
+    ax.plot_surface(x, y, z, color="0.85", alpha=0.25, linewidth=0.2, edgecolor="0.6")
+    traj = np.array([o["contact_point"] for o in result.observations])
+    for i, color in enumerate(("tab:blue", "tab:orange")):
+        ax.plot(*traj[:, i].T, color=color, lw=1.8)
+        ax.scatter(*traj[0, i], color=color, s=18, marker="o")
+    last = result.observations[-1]
+    c, n = last["contact_point"], last["contact_normal"]
+    ok = result.is_success
+    ax.plot(*c.T, ls="--", color="k", lw=1.0)
+    scale = 0.35 * env.surface.bounding_radius
+    ax.quiver(*c.T, *(scale * n).T, color="tab:green" if ok else "tab:red", lw=1.5)
+    r = max(np.abs(x).max(), np.abs(y).max(), np.abs(z).max())
+    ax.set_xlim(-r, r)
+    ax.set_ylim(-r, r)
+    ax.set_zlim(-r, r)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_axis_off()
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    seeds = [args.seed + k for k in range(args.trials)]
+    start = time.perf_counter()
+    outcomes = convergence(args.shapes, args.methods, seeds, args.workers)
+    rates = {s: {m: float(np.mean(outcomes[s][m])) for m in args.methods} for s in args.shapes}
+    print_table(rates, args.trials)
+    print(f"({time.perf_counter() - start:.1f} s)")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(rates, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    if args.plots:
+        plot_figures(outcomes, seeds, args.plots)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
