@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from reflex_envs.envs.wrappers import ActionMap, WrapperSpec, action_maps
+from reflex_envs.extras import MissingExtraError, install_hint
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,9 @@ def _sb3_class(algo: str) -> Any:
     try:
         sb3 = importlib.import_module("stable_baselines3")
     except ImportError as exc:
-        raise ImportError("learned policies need stable-baselines3 (pip install '.[rl]')") from exc
+        raise MissingExtraError(
+            f"learned policies need stable-baselines3, of the 'rl' extra: {install_hint('rl')}"
+        ) from exc
     return getattr(sb3, algo.upper())
 
 

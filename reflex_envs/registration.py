@@ -11,6 +11,10 @@ ANTIPODAL_MAX_STEPS = 1000
 
 _GRASP = "reflex_envs.envs.grasp:GraspEnv"
 
+HARDWARE_ENDPOINT = "tcp://127.0.0.1:5555"
+"""GraspHardware-v0's default robot server: loopback, base port 5555 (the hardware transport's
+defaults, here importable without the ``hardware`` extra)."""
+
 ENV_SPECS: dict[str, dict[str, Any]] = {
     "ReflexEnvs/Antipodal-v0": {
         "entry_point": "reflex_envs.envs.antipodal:AntipodalEnv",
@@ -35,7 +39,7 @@ ENV_SPECS: dict[str, dict[str, Any]] = {
     # The same spaces over a robot connection (docs/hardware.md); a server must be running.
     "ReflexEnvs/GraspHardware-v0": {
         "entry_point": "reflex_envs.hardware.env:HardwareGraspEnv",
-        "kwargs": {"endpoint": "tcp://127.0.0.1:5555"},
+        "kwargs": {"endpoint": HARDWARE_ENDPOINT},
     },
 }
 """Every registered id with its entry point, time limit and default kwargs."""
@@ -46,3 +50,9 @@ def register_envs() -> None:
     for env_id, spec in ENV_SPECS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, **spec)
+
+
+def grasp_env_ids() -> list[str]:
+    """The simulated Grasp ids (served by ``GraspEnv``): the envs the benchmark runs and the video
+    recorder renders (not Antipodal-v0, not GraspHardware-v0)."""
+    return [env_id for env_id, spec in ENV_SPECS.items() if spec["entry_point"] == _GRASP]

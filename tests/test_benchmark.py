@@ -212,8 +212,12 @@ def test_records_are_identical_with_one_or_two_workers() -> None:
 
 
 def test_benchmark_rejects_unknown_env_and_spec() -> None:
-    with pytest.raises(ValueError, match="unknown env ids.*valid: ReflexEnvs/Grasp-v0"):
+    with pytest.raises(ValueError, match="unsupported env ids.*valid: ReflexEnvs/Grasp-v0"):
         run_benchmark(["vanilla"], ["ReflexEnvs/Nope-v0"], 1)
+    for other in ("ReflexEnvs/Antipodal-v0", "ReflexEnvs/GraspHardware-v0"):  # registered
+        with pytest.raises(ValueError, match="unsupported env ids") as caught:
+            run_benchmark(["vanilla"], [other], 1)
+        assert other not in str(caught.value).partition("valid:")[2]
     with pytest.raises(PolicySpecError):
         run_benchmark(["nope"], ["ReflexEnvs/Grasp-v0"], 1)
 

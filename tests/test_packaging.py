@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import importlib.util
+import json
+import os
 import subprocess
 import sys
+import sysconfig
+import venv
 import zipfile
 from pathlib import Path
 
@@ -65,26 +70,34 @@ def test_assets_are_found_through_the_package() -> None:
     assert reflex_envs.__version__
 
 
-@pytest.mark.slow
-def test_wheel_ships_packages_and_assets(tmp_path: Path) -> None:
+CONSOLE_SCRIPTS = {
+    "reflex-benchmark": "reflex_envs.jobs.benchmark:main",
+    "reflex-table1": "reflex_envs.jobs.reproduce_table1:main",
+    "reflex-train": "reflex_envs.training.cli:main",
+    "reflex-robot-server": "reflex_envs.jobs.sim_robot_server:main",
+    "reflex-deploy": "reflex_envs.jobs.deploy_hardware:main",
+    "reflex-bench-speed": "reflex_envs.jobs.bench_speed:main",
+    "reflex-record-video": "reflex_envs.jobs.record_video:main",
+}
+TRAINING_LANDED = importlib.util.find_spec("reflex_envs.training") is not None
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The wheel of this checkout, built without build isolation (offline)."""
+    out = tmp_path_factory.mktemp("wheel")
     done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "--no-build-isolation",
-            "-w",
-            str(tmp_path),
-            str(ROOT),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w", str(out),
+         str(ROOT)],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
     assert done.returncode == 0, done.stderr
-    (wheel,) = tmp_path.glob("reflex_envs-*.whl")
+    (built,) = out.glob("reflex_envs-*.whl")
+    return built
+
+
+@pytest.mark.slow
+def test_wheel_ships_packages_and_assets(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
     required = {"reflex_envs/py.typed", "reflex_envs/assets/arm_hand.xml"}
     # Every module of both packages, wherever it lives in the source tree.
@@ -97,3 +110,56 @@ def test_wheel_ships_packages_and_assets(tmp_path: Path) -> None:
     (entry_points,) = [n for n in names if n.endswith(".dist-info/entry_points.txt")]
     declared = zipfile.ZipFile(wheel).read(entry_points).decode()
     assert "[reflex_envs.policies]" in declared and "cfgd = policies.registry:cfgd" in declared
+
+
+@pytest.mark.slow
+def test_wheel_console_scripts_run_from_another_folder(wheel: Path, tmp_path: Path) -> None:
+    """Installed from the wheel alone (dependencies from this interpreter's site-packages, the
+    checkout off the path), every console script answers --help and Table I runs."""
+    venv_dir = tmp_path / "venv"
+    venv.create(venv_dir, with_pip=False)
+    bin_dir = venv_dir / ("Scripts" if sys.platform == "win32" else "bin")
+    python = bin_dir / "python"
+    purelib = subprocess.run(
+        [python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True, text=True, check=True,
+    ).stdout.strip()  # fmt: skip
+    # A plain path entry: the dependencies, without running the .pth hooks of an editable install.
+    Path(purelib, "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the checkout off the path
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps",
+         "--no-index", "--quiet", str(wheel)],
+        env=env, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    entry_points = zipfile.ZipFile(wheel).read(
+        f"{wheel.name.split('-py3')[0]}.dist-info/entry_points.txt"
+    )
+    listed = dict(
+        line.split(" = ") for line in entry_points.decode().splitlines() if " = " in line
+    )
+    assert listed == CONSOLE_SCRIPTS
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [str(bin_dir / args[0]), *args[1:]], cwd=work, env=env, capture_output=True,
+            text=True, timeout=120, check=False,
+        )  # fmt: skip
+
+    where = subprocess.run(
+        [python, "-c", "import reflex_envs; print(reflex_envs.__file__)"],
+        cwd=work, env=env, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert where.stdout.startswith(str(venv_dir)), where.stderr
+    for name in CONSOLE_SCRIPTS:
+        if name == "reflex-train" and not TRAINING_LANDED:
+            continue  # its module, reflex_envs.training.cli, is not in this checkout yet
+        done = run(name, "--help")
+        assert done.returncode == 0, f"{name}: {done.stderr}"
+        assert done.stdout.startswith(f"usage: {name}"), done.stdout
+    done = run("reflex-table1", "--trials", "3", "--json", "t.json")
+    assert done.returncode == 0, done.stderr
+    assert json.loads((work / "t.json").read_text())["torus"]["cfgd"] == 1.0

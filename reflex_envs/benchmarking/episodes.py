@@ -22,6 +22,7 @@ from tqdm import tqdm
 from reflex_envs.benchmarking.policy_specs import resolve_policy
 from reflex_envs.envs.grasp_interface import measured_mean_angle
 from reflex_envs.evaluation import Policy, run_episode
+from reflex_envs.registration import grasp_env_ids
 
 N_PAPER_SIZES = 5
 """Sizes per paper family (box, cylinder, ellipsoid)."""
@@ -195,15 +196,15 @@ def benchmark_jobs(
     With ``balance_sizes``, episode k draws its paper object from size ``k % 5`` only
     (``sizes=(k % 5,)``), so every size gets the same number of episodes.
 
-    Raises ValueError for an unregistered env id or ``episodes < 1``, and
+    Raises ValueError for an env id that is not a simulated Grasp id or ``episodes < 1``, and
     :class:`~reflex_envs.benchmarking.PolicySpecError` for a spec that does not resolve.
     """
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
-    unknown = [e for e in envs if e not in gym.registry]
+    grasp = grasp_env_ids()
+    unknown = [e for e in envs if e not in grasp]
     if not envs or unknown:
-        grasp = [e for e in gym.registry if e.startswith("ReflexEnvs/Grasp")]
-        raise ValueError(f"unknown env ids {unknown}; valid: {', '.join(grasp)}")
+        raise ValueError(f"unsupported env ids {unknown}; valid: {', '.join(grasp)}")
     sources = dict(policies) if isinstance(policies, Mapping) else {p: p for p in policies}
     if not sources:
         raise ValueError("no policies given")

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from reflex_envs.evaluation import Policy
+from reflex_envs.extras import install_hint
 
 ENTRY_POINT_GROUP = "reflex_envs.policies"
 """The entry-point group of named policies (each a factory ``() -> Policy``)."""
@@ -139,7 +140,9 @@ def _load_sb3(spec: str) -> Policy:
     try:
         sb3 = importlib.import_module("stable_baselines3")
     except ImportError as exc:
-        raise PolicySpecError(f"{spec!r} needs stable-baselines3 (pip install '.[rl]')") from exc
+        raise PolicySpecError(
+            f"{spec!r} needs stable-baselines3, of the 'rl' extra: {install_hint('rl')}"
+        ) from exc
     errors = []
     for name in (algo.lower(),) if algo else SB3_ALGORITHMS:
         try:

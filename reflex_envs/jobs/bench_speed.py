@@ -21,6 +21,7 @@ import mink
 import numpy as np
 
 from reflex_envs.benchmarking import resolve_policy
+from reflex_envs.cli import check_extra, check_output
 from reflex_envs.control import DEFAULT_COLLISION_PAIRS, FingertipController
 from reflex_envs.envs.grasp import HOME_ARM
 from reflex_envs.sim.robot import FINGERTIPS, JOINTS
@@ -40,7 +41,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="write the figures here")
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    check_output(parser, "--json", args.json)
+    if args.hardware_seconds > 0:
+        check_extra(parser, "hardware", "zmq", "msgpack", purpose="--hardware-seconds > 0")
+    return args
 
 
 def env_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:

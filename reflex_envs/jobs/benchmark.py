@@ -51,7 +51,9 @@ from reflex_envs.benchmarking import (
     summarize,
     valid_specs,
 )
-from reflex_envs.cli import docstring_parser
+from reflex_envs.cli import check_env_ids, check_extra, check_output, docstring_parser
+from reflex_envs.registration import grasp_env_ids
+from reflex_envs.rendering import RenderingUnavailableError, check_offscreen_rendering
 from reflex_envs.sensors import PRESETS
 
 DEFAULT_POLICIES = "vanilla,pgd,cfgd"
@@ -66,7 +68,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--policies", default=DEFAULT_POLICIES, help=f"comma-separated: {', '.join(valid_specs())}"
     )
-    parser.add_argument("--envs", default=DEFAULT_ENVS, help="comma-separated env ids")
+    parser.add_argument(
+        "--envs", default=DEFAULT_ENVS, help=f"comma-separated: {', '.join(grasp_env_ids())}"
+    )
     parser.add_argument("--episodes", type=int, default=45, help="episodes (seeds) per env")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
@@ -91,6 +95,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--episodes and --workers must be at least 1")
     if args.plots and args.trace_episodes < 1:
         parser.error("--plots needs --trace-episodes of at least 1 (Fig. 12)")
+    check_env_ids(parser, "--envs", args.envs, grasp_env_ids())
+    check_output(parser, "--json", args.json)
+    check_output(parser, "--plots", args.plots, directory=True)
+    if args.plots:
+        check_extra(parser, "plots", "matplotlib", "imageio", purpose="--plots")
+        try:
+            check_offscreen_rendering()  # Fig. 10 renders frames
+        except RenderingUnavailableError as exc:
+            parser.error(f"--plots: {exc}")
     return args
 
 

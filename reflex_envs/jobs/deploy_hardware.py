@@ -27,9 +27,9 @@ import numpy as np
 from tqdm import tqdm
 
 from reflex_envs.benchmarking import PolicySpecError, resolve_policy
+from reflex_envs.cli import check_extra, check_output
 from reflex_envs.evaluation import Policy, run_episode
-from reflex_envs.hardware import HardwareGraspEnv, RobotCommandError, RobotConnectionError
-from reflex_envs.hardware.transport import DEFAULT_ENDPOINT
+from reflex_envs.registration import HARDWARE_ENDPOINT
 from reflex_envs.sensors import PRESETS
 from reflex_envs.sim.objects import FAMILIES, PAPER_FAMILIES
 
@@ -115,7 +115,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--endpoint", default=DEFAULT_ENDPOINT, help="robot server (%(default)s)")
+    parser.add_argument("--endpoint", default=HARDWARE_ENDPOINT, help="robot server (%(default)s)")
     parser.add_argument("--key", help="the server's shared key, if it has one")
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--policy", default="cfgd", help="see above (default %(default)s)")
@@ -127,11 +127,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
+    check_extra(parser, "hardware", "zmq", "msgpack", purpose="reflex-deploy")
+    check_output(parser, "--json", args.json)
     return args
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    from reflex_envs.hardware import HardwareGraspEnv, RobotCommandError, RobotConnectionError
+
     try:
         policy = make_policy(args.policy)
     except (ValueError, ImportError, AttributeError) as exc:

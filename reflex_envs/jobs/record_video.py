@@ -16,18 +16,19 @@ import argparse
 import sys
 from pathlib import Path
 
-import gymnasium as gym
-
 from reflex_envs.benchmarking import PolicySpecError, resolve_policy, valid_specs
-from reflex_envs.benchmarking.frames import VIDEO_FORMATS, record_frames, write_video
-from reflex_envs.cli import docstring_parser
+from reflex_envs.cli import check_env_ids, check_extra, check_output, docstring_parser
+from reflex_envs.registration import grasp_env_ids
+from reflex_envs.rendering import RenderingUnavailableError, check_offscreen_rendering
 from reflex_envs.sensors import PRESETS
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = docstring_parser(__doc__)
     parser.add_argument("--policy", default="cfgd", help=f"one of: {', '.join(valid_specs())}")
-    parser.add_argument("--env", default="ReflexEnvs/Grasp-v0", help="env id")
+    parser.add_argument(
+        "--env", default="ReflexEnvs/Grasp-v0", help=f"one of: {', '.join(grasp_env_ids())}"
+    )
     parser.add_argument("--seed", type=int, default=0, help="episode seed")
     parser.add_argument("--out", type=Path, default=Path("episode.mp4"), help="an .mp4 or .gif")
     parser.add_argument("--fps", type=float, default=25.0, help="frames per second (real time)")
@@ -39,10 +40,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--pregrasp-error", type=float, default=1.0, help="0: perfect pre-grasp")
     parser.add_argument("--smoke", action="store_true", help="tiny frames at a low frame rate")
     args = parser.parse_args(argv)
+    check_extra(parser, "plots", "imageio", purpose="reflex-record-video")
+    from reflex_envs.benchmarking.frames import VIDEO_FORMATS  # needs imageio
+
     if args.out.suffix.lower() not in VIDEO_FORMATS:
         parser.error(f"--out must end in one of {', '.join(VIDEO_FORMATS)}, got {args.out}")
-    if args.env not in gym.registry:
-        parser.error(f"unknown env id {args.env!r}")
+    check_output(parser, "--out", args.out)
+    check_env_ids(parser, "--env", [args.env], grasp_env_ids())
+    try:
+        check_offscreen_rendering()
+    except RenderingUnavailableError as exc:
+        parser.error(str(exc))
     if args.fps <= 0 or args.width < 16 or args.height < 16:
         parser.error("--fps must be > 0 and --width, --height at least 16")
     if args.smoke:
@@ -52,6 +60,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    from reflex_envs.benchmarking.frames import record_frames, write_video  # needs imageio
+
     try:
         resolve_policy(args.policy)  # fail before rendering anything
     except PolicySpecError as exc:

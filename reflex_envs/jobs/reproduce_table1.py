@@ -23,6 +23,7 @@ import numpy as np
 from tqdm import tqdm
 
 from reflex_envs.benchmarking import resolve_policy
+from reflex_envs.cli import check_extra, check_output
 from reflex_envs.evaluation import EpisodeResult, Policy, run_episode
 
 ENV_ID = "ReflexEnvs/Antipodal-v0"
@@ -50,6 +51,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--methods takes a subset of {', '.join(METHODS)}, got {args.methods}")
     if args.trials < 1:
         parser.error("--trials must be at least 1")
+    check_output(parser, "--json", args.json)
+    check_output(parser, "--plots", args.plots, directory=True)
+    if args.plots:
+        check_extra(parser, "plots", "matplotlib", purpose="--plots")
     return args
 
 

@@ -19,14 +19,15 @@ import sys
 import threading
 import time
 from pathlib import Path
+from urllib.parse import urlsplit
 
-from reflex_envs.hardware import RobotServer, SimDriver
-from reflex_envs.hardware.server import WATCHDOG_S
-from reflex_envs.hardware.transport import DEFAULT_HOST, DEFAULT_PORT
+from reflex_envs.cli import check_extra, check_output
+from reflex_envs.registration import HARDWARE_ENDPOINT
 from reflex_envs.sensors import PRESETS
 from reflex_envs.sim.objects import FAMILIES, PAPER_FAMILIES
 
 KEY_VARIABLE = "REFLEX_HARDWARE_KEY"
+DEFAULT_HOST, DEFAULT_PORT = urlsplit(HARDWARE_ENDPOINT).hostname, urlsplit(HARDWARE_ENDPOINT).port
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -51,16 +52,23 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--seed", type=int, help="seed of the first episode (if the client sends none)"
     )
-    parser.add_argument("--watchdog-ms", type=float, default=1000 * WATCHDOG_S)
+    parser.add_argument(
+        "--watchdog-ms", type=float, help="hold without a fresh command (default: the server's)"
+    )
     parser.add_argument(
         "--duration", type=float, default=0.0, help="stop after this many s (0: never)"
     )
     parser.add_argument("--json", type=Path, help="write the final status (counters, latency) here")
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    check_extra(parser, "hardware", "zmq", "msgpack", purpose="reflex-robot-server")
+    check_output(parser, "--json", args.json)
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    from reflex_envs.hardware import RobotServer, SimDriver  # the extra is checked
+
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     driver = SimDriver(
@@ -78,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
             port=args.port,
             key=args.key,
             insecure=args.insecure,
-            watchdog_s=args.watchdog_ms / 1000,
+            **({} if args.watchdog_ms is None else {"watchdog_s": args.watchdog_ms / 1000}),
         )
     except (ValueError, OSError) as exc:
         driver.close()
