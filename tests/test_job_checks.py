@@ -36,6 +36,20 @@ EXTRA_DISTRIBUTIONS = {
 """Import name -> distribution name, for the modules the jobs check."""
 
 
+RENDER_VARIABLES = ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")
+
+
+def _python(
+    code: str, cwd: Path, unset: tuple[str, ...] = (), **env: str
+) -> subprocess.CompletedProcess:
+    """``code`` in a fresh interpreter in ``cwd``, without the variables ``unset``, plus ``env``."""
+    base = {k: v for k, v in os.environ.items() if k not in unset}
+    return subprocess.run(
+        [sys.executable, "-c", code], cwd=cwd, env={**base, **env}, capture_output=True,
+        text=True, timeout=120, check=False,
+    )  # fmt: skip
+
+
 def _exit(main, *argv: str) -> int | str | None:
     """The exit status of ``main(argv)`` when it stops in argument checking."""
     with pytest.raises(SystemExit) as stopped:
@@ -113,9 +127,7 @@ def test_help_works_without_any_extra(tmp_path: Path) -> None:
         "    except SystemExit as stop:\n"
         "        print('EXIT', job, stop.code)\n"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=False
-    )
+    done = _python(code, tmp_path)
     assert done.returncode == 0, done.stderr
     exits = [line.split()[1:] for line in done.stdout.splitlines() if line.startswith("EXIT ")]
     assert exits == [[job.__name__, "0"] for job in JOBS]
@@ -163,14 +175,9 @@ def test_hardware_endpoint_default_is_the_transports() -> None:
     assert f"tcp://{args.host}:{args.port}" == DEFAULT_ENDPOINT
 
 
-def _make_env(code: str, tmp_path: Path, **env: str) -> subprocess.CompletedProcess:
+def _headless(code: str, tmp_path: Path, **env: str) -> subprocess.CompletedProcess:
     """``code`` in a fresh interpreter without a display or MUJOCO_GL, plus ``env``."""
-    unset = ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")
-    base = {k: v for k, v in os.environ.items() if k not in unset}
-    return subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, env={**base, **env}, capture_output=True,
-        text=True, timeout=120, check=False,
-    )  # fmt: skip
+    return _python(code, tmp_path, unset=RENDER_VARIABLES, **env)
 
 
 MAKE = (
@@ -187,7 +194,7 @@ MAKE = (
 
 
 def test_rendering_without_a_backend_raises_what_to_set(tmp_path: Path) -> None:
-    done = _make_env(MAKE, tmp_path)
+    done = _headless(MAKE, tmp_path)
     assert done.returncode == 0, done.stderr
     rgb, human = done.stdout.splitlines()
     assert rgb.startswith("rgb_array raised:") and "set MUJOCO_GL=egl or osmesa" in rgb
@@ -195,12 +202,12 @@ def test_rendering_without_a_backend_raises_what_to_set(tmp_path: Path) -> None:
 
 
 def test_rendering_with_egl_and_a_late_mujoco_gl(tmp_path: Path) -> None:
-    done = _make_env(MAKE, tmp_path, MUJOCO_GL="egl")
+    done = _headless(MAKE, tmp_path, MUJOCO_GL="egl")
     assert done.returncode == 0, done.stderr
     rgb, human = done.stdout.splitlines()
     assert rgb == "rgb_array rendered (48, 64, 3)"
     assert human.startswith("human raised:")  # still no display for a window
     late = "import mujoco, os; os.environ['MUJOCO_GL'] = 'egl'\n" + MAKE
-    done = _make_env(late, tmp_path)
+    done = _headless(late, tmp_path)
     assert done.returncode == 0, done.stderr
     assert "MUJOCO_GL=egl was set after mujoco was imported" in done.stdout.splitlines()[0]

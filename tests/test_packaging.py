@@ -11,6 +11,7 @@ import sysconfig
 import venv
 import zipfile
 from pathlib import Path
+from typing import NamedTuple
 
 import gymnasium as gym
 import pytest
@@ -31,15 +32,20 @@ def test_every_registered_id_makes_an_env() -> None:
         env.close()
 
 
+def _python(code: str, cwd: Path) -> subprocess.CompletedProcess:
+    """``code`` in a fresh interpreter, in ``cwd``."""
+    return subprocess.run(
+        [sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, check=False
+    )
+
+
 def test_make_from_a_bare_interpreter_elsewhere(tmp_path: Path) -> None:
     code = (
         "import gymnasium as gym; "
         "env = gym.make('reflex_envs:ReflexEnvs/Antipodal-v0'); "
         "obs, info = env.reset(seed=0); print(sorted(obs))"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=False
-    )
+    done = _python(code, tmp_path)
     assert done.returncode == 0, done.stderr
     assert "contact_point" in done.stdout
 
@@ -53,9 +59,7 @@ def test_import_and_make_load_neither_pinocchio_nor_policies(tmp_path: Path) -> 
         "from reflex_envs.control import PinocchioKinematics; "
         "print(PinocchioKinematics.__module__, 'pinocchio' in sys.modules)"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=False
-    )
+    done = _python(code, tmp_path)
     assert done.returncode == 0, done.stderr
     assert done.stdout.splitlines() == [
         "[]",
@@ -112,27 +116,51 @@ def test_wheel_ships_packages_and_assets(wheel: Path) -> None:
     assert "[reflex_envs.policies]" in declared and "cfgd = policies.registry:cfgd" in declared
 
 
-@pytest.mark.slow
-def test_wheel_console_scripts_run_from_another_folder(wheel: Path, tmp_path: Path) -> None:
-    """Installed from the wheel alone (dependencies from this interpreter's site-packages, the
-    checkout off the path), every console script answers --help and Table I runs."""
-    venv_dir = tmp_path / "venv"
-    venv.create(venv_dir, with_pip=False)
-    bin_dir = venv_dir / ("Scripts" if sys.platform == "win32" else "bin")
-    python = bin_dir / "python"
+class WheelInstall(NamedTuple):
+    """A venv holding only the wheel (dependencies from this interpreter's site-packages)."""
+
+    bin_dir: Path
+    work: Path
+    env: dict[str, str]
+
+    def run(self, script: str, *args: str) -> subprocess.CompletedProcess:
+        """``script`` (a console script of the wheel) with ``args``, in the folder ``work``."""
+        return subprocess.run(
+            [str(self.bin_dir / script), *args], cwd=self.work, env=self.env,
+            capture_output=True, text=True, timeout=120, check=False,
+        )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def wheel_install(wheel: Path, tmp_path_factory: pytest.TempPathFactory) -> WheelInstall:
+    """The wheel installed (no dependencies) into a fresh venv, the checkout off the path."""
+    root = tmp_path_factory.mktemp("wheel_install")
+    venv.create(root / "venv", with_pip=False)
+    bin_dir = root / "venv" / ("Scripts" if sys.platform == "win32" else "bin")
     purelib = subprocess.run(
-        [python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        [bin_dir / "python", "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
         capture_output=True, text=True, check=True,
     ).stdout.strip()  # fmt: skip
     # A plain path entry: the dependencies, without running the .pth hooks of an editable install.
     Path(purelib, "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the checkout off the path
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     done = subprocess.run(
-        [sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps",
-         "--no-index", "--quiet", str(wheel)],
+        [sys.executable, "-m", "pip", "--python", str(bin_dir / "python"), "install",
+         "--no-deps", "--no-index", "--quiet", str(wheel)],
         env=env, capture_output=True, text=True, check=False,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
+    (root / "elsewhere").mkdir()
+    where = subprocess.run(
+        [bin_dir / "python", "-c", "import reflex_envs; print(reflex_envs.__file__)"],
+        cwd=root / "elsewhere", env=env, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert where.stdout.startswith(str(root / "venv")), where.stderr
+    return WheelInstall(bin_dir, root / "elsewhere", env)
+
+
+@pytest.mark.slow
+def test_wheel_lists_every_console_script(wheel: Path) -> None:
     entry_points = zipfile.ZipFile(wheel).read(
         f"{wheel.name.split('-py3')[0]}.dist-info/entry_points.txt"
     )
@@ -140,26 +168,23 @@ def test_wheel_console_scripts_run_from_another_folder(wheel: Path, tmp_path: Pa
         line.split(" = ") for line in entry_points.decode().splitlines() if " = " in line
     )
     assert listed == CONSOLE_SCRIPTS
-    work = tmp_path / "elsewhere"
-    work.mkdir()
 
-    def run(*args: str) -> subprocess.CompletedProcess:
-        return subprocess.run(
-            [str(bin_dir / args[0]), *args[1:]], cwd=work, env=env, capture_output=True,
-            text=True, timeout=120, check=False,
-        )  # fmt: skip
 
-    where = subprocess.run(
-        [python, "-c", "import reflex_envs; print(reflex_envs.__file__)"],
-        cwd=work, env=env, capture_output=True, text=True, check=False,
-    )  # fmt: skip
-    assert where.stdout.startswith(str(venv_dir)), where.stderr
-    for name in CONSOLE_SCRIPTS:
-        if name == "reflex-train" and not TRAINING_LANDED:
-            continue  # its module, reflex_envs.training.cli, is not in this checkout yet
-        done = run(name, "--help")
+@pytest.mark.slow
+def test_wheel_console_scripts_run_from_another_folder(wheel_install: WheelInstall) -> None:
+    """Every console script of the installed wheel answers --help, and Table I runs."""
+    for name in CONSOLE_SCRIPTS.keys() - {"reflex-train"}:
+        done = wheel_install.run(name, "--help")
         assert done.returncode == 0, f"{name}: {done.stderr}"
         assert done.stdout.startswith(f"usage: {name}"), done.stdout
-    done = run("reflex-table1", "--trials", "3", "--json", "t.json")
+    done = wheel_install.run("reflex-table1", "--trials", "3", "--json", "t.json")
     assert done.returncode == 0, done.stderr
-    assert json.loads((work / "t.json").read_text())["torus"]["cfgd"] == 1.0
+    assert json.loads((wheel_install.work / "t.json").read_text())["torus"]["cfgd"] == 1.0
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not TRAINING_LANDED, reason="reflex_envs.training.cli is not here yet")
+def test_wheel_train_console_script(wheel_install: WheelInstall) -> None:
+    done = wheel_install.run("reflex-train", "--help")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: reflex-train"), done.stdout
