@@ -74,10 +74,15 @@ def _module_names(node: ast.AST) -> list[str]:
 
 def test_no_import_or_string_in_reflex_envs_names_policies() -> None:
     """No import statement and no string literal (an import string, a module name) in
-    reflex_envs/ names the ``policies`` package or one of its modules."""
+    reflex_envs/ names the ``policies`` package or one of its modules (a dict key such as the
+    benchmark JSON's "policies" names a field, not a module)."""
     offenders = []
     for path in sorted((ROOT / "reflex_envs").rglob("*.py")):
-        for node in ast.walk(ast.parse(path.read_text())):
+        tree = ast.parse(path.read_text())
+        keys = {id(k) for d in ast.walk(tree) if isinstance(d, ast.Dict) for k in d.keys}
+        for node in ast.walk(tree):
+            if id(node) in keys:
+                continue
             for name in _module_names(node):
                 if name == "policies" or name.startswith("policies."):
                     offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}: {name!r}")

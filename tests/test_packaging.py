@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import configparser
 import importlib.util
 import json
 import os
@@ -161,13 +162,12 @@ def wheel_install(wheel: Path, tmp_path_factory: pytest.TempPathFactory) -> Whee
 
 @pytest.mark.slow
 def test_wheel_lists_every_console_script(wheel: Path) -> None:
-    entry_points = zipfile.ZipFile(wheel).read(
-        f"{wheel.name.split('-py3')[0]}.dist-info/entry_points.txt"
-    )
-    listed = dict(
-        line.split(" = ") for line in entry_points.decode().splitlines() if " = " in line
-    )
-    assert listed == CONSOLE_SCRIPTS
+    entry_points = configparser.ConfigParser()
+    entry_points.read_string(
+        zipfile.ZipFile(wheel).read(f"{wheel.name.split('-py3')[0]}.dist-info/entry_points.txt")
+        .decode()
+    )  # fmt: skip
+    assert dict(entry_points["console_scripts"]) == CONSOLE_SCRIPTS
 
 
 @pytest.mark.slow
