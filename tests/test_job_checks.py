@@ -23,6 +23,7 @@ from reflex_envs.jobs import (
     sim_robot_server,
 )
 from reflex_envs.registration import HARDWARE_ENDPOINT, grasp_env_ids
+from reflex_envs.training import cli as training_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 JOBS = (benchmark, reproduce_table1, sim_robot_server, deploy_hardware, bench_speed, record_video)
@@ -133,6 +134,29 @@ def test_help_works_without_any_extra(tmp_path: Path) -> None:
     assert exits == [[job.__name__, "0"] for job in JOBS]
 
 
+def test_learned_policies_and_training_without_the_rl_extra(tmp_path: Path) -> None:
+    code = (
+        "import sys\n"
+        "sys.modules['stable_baselines3'] = sys.modules['torch'] = None\n"
+        "from reflex_envs.jobs import benchmark\n"
+        "print('EXIT', benchmark.main(['--policies', 'ppo_grasp', '--episodes', '1']))\n"
+        "from reflex_envs.training import cli\n"
+        "try:\n"
+        "    cli.main(['--smoke'])\n"
+        "except SystemExit as stop:\n"
+        "    print('EXIT', stop.code)\n"
+    )
+    done = _python(code, tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert [line for line in done.stdout.splitlines() if line.startswith("EXIT")] == [
+        "EXIT 2",
+        "EXIT 2",
+    ]
+    first, second = done.stderr.strip().splitlines()[0], done.stderr.strip().splitlines()[-1]
+    assert "stable-baselines3" in first and 'pip install "reflex-envs[rl]"' in first
+    assert "reflex-train needs the 'rl' extra" in second
+
+
 def test_unwritable_outputs_are_rejected_before_any_episode(capsys, tmp_path: Path) -> None:
     a_file = tmp_path / "a_file"
     a_file.write_text("")
@@ -148,6 +172,8 @@ def test_unwritable_outputs_are_rejected_before_any_episode(capsys, tmp_path: Pa
     assert "--out" in err and "is not a folder" in err
     for job in (sim_robot_server, deploy_hardware):
         assert "is not a folder" in _error(capsys, job.main, "--json", str(a_file / "s.json"))
+    err = _error(capsys, training_cli.main, "--smoke", "--out", str(a_file))
+    assert "--out" in err and "exists and is not a folder" in err
     assert unwritable_reason(tmp_path / "new" / "deeper" / "out.json") is None
     assert not (tmp_path / "new").exists()  # checking creates nothing
 

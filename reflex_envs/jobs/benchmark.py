@@ -52,6 +52,7 @@ from reflex_envs.benchmarking import (
     valid_specs,
 )
 from reflex_envs.cli import check_env_ids, check_extra, check_output, docstring_parser
+from reflex_envs.extras import MissingExtraError
 from reflex_envs.registration import grasp_env_ids
 from reflex_envs.rendering import RenderingUnavailableError, check_offscreen_rendering
 from reflex_envs.sensors import PRESETS
@@ -138,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         jobs = benchmark_jobs(args.policies, args.envs, args.episodes, args.seed, env_kwargs,
                               args.trace_episodes, args.balance_sizes)  # fmt: skip
-    except (PolicySpecError, ValueError) as exc:
+    except (PolicySpecError, MissingExtraError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     start = time.perf_counter()

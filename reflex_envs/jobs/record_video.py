@@ -18,6 +18,7 @@ from pathlib import Path
 
 from reflex_envs.benchmarking import PolicySpecError, resolve_policy, valid_specs
 from reflex_envs.cli import check_env_ids, check_extra, check_output, docstring_parser
+from reflex_envs.extras import MissingExtraError
 from reflex_envs.registration import grasp_env_ids
 from reflex_envs.rendering import RenderingUnavailableError, check_offscreen_rendering
 from reflex_envs.sensors import PRESETS
@@ -64,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         resolve_policy(args.policy)  # fail before rendering anything
-    except PolicySpecError as exc:
+    except (PolicySpecError, MissingExtraError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     env_kwargs = {"tactile_noise": args.tactile_noise, "pregrasp_error": args.pregrasp_error}

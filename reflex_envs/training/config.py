@@ -10,7 +10,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from reflex_envs.cli import docstring_parser
+from reflex_envs.cli import check_extra, check_output, docstring_parser
 from reflex_envs.envs.wrappers import FRAMES, WrapperSpec
 
 ALGORITHMS = ("ppo", "sac")
@@ -104,6 +104,12 @@ def parse_args(doc: str, argv: list[str] | None = None) -> argparse.Namespace:
     e.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (1: training stats)")
     e.add_argument("--smoke", action="store_true", help="tiny budget end to end (a test)")
     args = p.parse_args(argv)
+    check_extra(p, "rl", "stable_baselines3", "torch", purpose="reflex-train")
+    for option, path in (("--json", args.json), ("--plot", args.plot)):
+        check_output(p, option, path)
+    check_output(p, "--out", args.out, directory=True)
+    if args.plot:
+        check_extra(p, "plots", "matplotlib", purpose="--plot")
     if args.smoke:
         args.timesteps, args.n_steps, args.batch_size = 256, 64, 64
         args.learning_starts, args.eval_freq, args.eval_episodes = 64, 128, 2
