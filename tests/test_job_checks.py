@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 JOBS = (benchmark, reproduce_table1, sim_robot_server, deploy_hardware, bench_speed, record_video)
 EXTRA_DISTRIBUTIONS = {
     "zmq": "pyzmq",
-    "msgpack": "msgpack",
+    "msgspec": "msgspec",
     "matplotlib": "matplotlib",
     "imageio": "imageio",
     "stable_baselines3": "stable-baselines3",
@@ -100,7 +100,7 @@ def test_install_hint_names_the_extra_for_wheel_and_checkout() -> None:
 
 
 def test_missing_extras_are_named_before_any_work(capsys, without, tmp_path: Path) -> None:
-    without("matplotlib", "imageio", "zmq", "msgpack")
+    without("matplotlib", "imageio", "zmq", "msgspec")
     err = _error(capsys, benchmark.main, "--plots", str(tmp_path))
     assert "--plots needs the 'plots' extra" in err and "reflex-envs[plots]" in err
     err = _error(capsys, reproduce_table1.main, "--plots", str(tmp_path))
