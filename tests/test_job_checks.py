@@ -109,7 +109,7 @@ def test_missing_extras_are_named_before_any_work(capsys, without, tmp_path: Pat
     assert "reflex-record-video needs the 'plots' extra (imageio not installed)" in err
     for job in (sim_robot_server, deploy_hardware):
         err = _error(capsys, job.main)
-        assert "needs the 'hardware' extra (zmq, msgpack not installed)" in err
+        assert "needs the 'hardware' extra (zmq, msgspec not installed)" in err
         assert 'pip install "reflex-envs[hardware]"' in err
     assert "reflex-envs[hardware]" in _error(capsys, bench_speed.main)
     assert bench_speed.parse_args(["--hardware-seconds", "0"]).hardware_seconds == 0
