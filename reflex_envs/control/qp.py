@@ -34,6 +34,9 @@ PIQP = "piqp"
 SOLVED = "solved"
 """QPResult.status of a successful solve; any other status means the QP holds (qdot = 0)."""
 
+_STATUS_NAMES: dict[Any, str] = {}
+"""piqp status -> QPResult.status name (filled on first use)."""
+
 _PIQP_DEFAULTS: Mapping[str, Any] = {"preconditioner_iter": 0, "eps_abs": 1e-10, "eps_rel": 1e-11}
 
 
@@ -235,13 +238,19 @@ class ReflexQP:
         kinematics = self.kinematics
         nv = kinematics.nv
         residuals = [task.compute_residual(kinematics) for task in self.tasks]
-        constraints = [limit.compute_constraint(kinematics) for limit in self.limits]
-        boxes = [c for c in constraints if c.G is None]
-        rows = [c for c in constraints if c.G is not None]
+        boxes: list[Constraint] = []
+        rows: list[Constraint] = []
+        for limit in self.limits:
+            constraint = limit.compute_constraint(kinematics)
+            (boxes if constraint.G is None else rows).append(constraint)
         b = self._buffers_for(rows, nv)
-        A = np.concatenate([r.A for r in residuals])
+        if len(residuals) == 1:
+            A, target = residuals[0]
+        else:
+            A = np.concatenate([r.A for r in residuals])
+            target = np.concatenate([r.b for r in residuals])
         b.P[:nv, :nv] = 2.0 * (A.T @ A)
-        b.c[:nv] = -2.0 * (np.concatenate([r.b for r in residuals]) @ A)
+        b.c[:nv] = -2.0 * (target @ A)
         start = 0
         for row in rows:
             stop = start + len(row.lower)
@@ -254,7 +263,7 @@ class ReflexQP:
 
     def _buffers_for(self, rows: Sequence[Constraint], nv: int) -> _Buffers:
         """The buffers for this row layout, rebuilt (and the solver set up again) if it moved."""
-        layout = tuple((len(row.lower), row.soft) for row in rows)
+        layout = tuple([(len(row.lower), row.soft) for row in rows])
         if self._buffers is not None and self._buffers.layout == layout:
             return self._buffers
         for row in rows:
@@ -288,8 +297,11 @@ class ReflexQP:
         else:
             self._piqp.update(P=b.P, c=b.c, G=G, h_l=h_l, h_u=h_u, x_l=b.x_lower, x_u=b.x_upper)
         status = self._piqp.solve()
-        name = status.name.removeprefix("PIQP_").lower()
-        return self._piqp.result.x, name, int(self._piqp.result.info.iter)
+        name = _STATUS_NAMES.get(status)
+        if name is None:
+            name = _STATUS_NAMES[status] = status.name.removeprefix("PIQP_").lower()
+        result = self._piqp.result
+        return result.x, name, int(result.info.iter)
 
     def _solve_qpsolvers(self, b: _Buffers) -> tuple[np.ndarray | None, str, None]:
         import qpsolvers

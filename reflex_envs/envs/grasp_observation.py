@@ -22,10 +22,12 @@ def contacts_in_world(
     ``point_local`` (2, 3) are contact points in the fingertip frames; rows of zeros (no
     contact) give zero points and normals.
     """
+    if not point_local.any():  # no contact: what the general path gives, without its work
+        return np.zeros((2, 3)), np.zeros((2, 3))
     ids = robot.fingertip_site_ids
     rot = data.site_xmat[ids].reshape(2, 3, 3)
     offset = np.einsum("kij,kj->ki", rot, point_local)
-    length = np.linalg.norm(offset, axis=1, keepdims=True)
+    length = np.sqrt((offset * offset).sum(axis=1, keepdims=True))  # = np.linalg.norm
     normal = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
     return np.where(length > 0, data.site_xpos[ids] + offset, 0.0), normal
 
@@ -48,7 +50,10 @@ def grasp_observation(
         "fingertip_quat": quat.astype(f32),
         "tactile_prob": reading.prob.astype(f32),
         "tactile_point": reading.point.astype(f32),
-        "tactile_force": np.clip(reading.force, -FORCE_RANGE, FORCE_RANGE).astype(f32),
+        # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
+        "tactile_force": np.minimum(np.maximum(reading.force, -FORCE_RANGE), FORCE_RANGE).astype(
+            f32
+        ),
         "contact_point": point.astype(f32),
         "contact_normal": normal.astype(f32),
     }

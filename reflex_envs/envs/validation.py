@@ -18,8 +18,8 @@ def validate_action(action: object, space: spaces.Box) -> np.ndarray:
         raise ValueError(f"action must be a numeric array of shape {space.shape}: {exc}") from None
     if a.shape != space.shape:
         raise ValueError(f"action must have shape {space.shape}, got {a.shape}")
-    bad = ~np.isfinite(a)
-    if bad.any():
-        where = [tuple(int(i) for i in idx) for idx in np.argwhere(bad)[:5]]
+    finite = np.isfinite(a)
+    if not finite.all():
+        where = [tuple(int(i) for i in idx) for idx in np.argwhere(~finite)[:5]]
         raise ValueError(f"action contains NaN or inf at index {', '.join(map(str, where))}")
-    return np.clip(a, space.low, space.high)
+    return np.minimum(np.maximum(a, space.low), space.high)  # np.clip, without its dispatch

@@ -14,7 +14,7 @@ from reflex_envs.sensors.stage import Stage
 
 def _without_rows(reading: TactileReading, lost: np.ndarray) -> TactileReading:
     """A new reading with the rows where ``lost`` (bool (2,)) set to no contact (all zeros)."""
-    if not lost.any():
+    if not np.logical_or.reduce(lost):  # = lost.any(), less dispatch
         return reading
     keep = ~lost
     return TactileReading(
@@ -50,6 +50,8 @@ class _MinForceStage:
         pass
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
+        if not reading.point.any() and self._newtons > 0.0:  # every normal force is 0: all lost
+            return TactileReading(reading.prob * 0.0, reading.point * 0.0, reading.force * 0.0)
         return _without_rows(reading, reading.normal_force < self._newtons)
 
 
@@ -86,11 +88,16 @@ class _ContactProbabilityStage:
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         spec = self._spec
+        has_contact = reading.has_contact
+        if not np.logical_or.reduce(has_contact):  # prob 0 everywhere; the same draws
+            if spec.logit_std > 0.0:
+                self._rng.normal(0.0, spec.logit_std, N_FINGERTIPS)
+            return TactileReading(np.zeros(N_FINGERTIPS), reading.point, reading.force)
         logit = (reading.normal_force - spec.force_50_newton) / spec.width_newton
         if spec.logit_std > 0.0:
             logit = logit + self._rng.normal(0.0, spec.logit_std, N_FINGERTIPS)
         prob = 0.5 * (1.0 + np.tanh(0.5 * logit))  # the logistic function, overflow-free
-        return TactileReading(prob * reading.has_contact, reading.point, reading.force)
+        return TactileReading(prob * has_contact, reading.point, reading.force)
 
 
 @dataclass(frozen=True)
@@ -125,13 +132,19 @@ class _FalsePositiveStage:
         self._rng = rng
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
-        rng = self._rng
         # Draw the same numbers every call: the stream does not depend on the contact state.
-        ghost = (rng.random(N_FINGERTIPS) < self._spec.rate) & ~reading.has_contact
-        theta = rng.uniform(*THETA_RANGE_RAD, N_FINGERTIPS)
-        phi = rng.uniform(*PHI_RANGE_RAD, N_FINGERTIPS)
-        if not ghost.any():
+        # One draw of 3 x 2 doubles is the stream of random(2), uniform(2), uniform(2), and
+        # low + (high - low) * u is how Generator.uniform maps each double.
+        u = self._rng.random(3 * N_FINGERTIPS)
+        candidate = u[:N_FINGERTIPS] < self._spec.rate
+        if not np.logical_or.reduce(candidate):
             return reading
+        ghost = candidate & ~reading.has_contact
+        if not np.logical_or.reduce(ghost):
+            return reading
+        (theta_low, theta_high), (phi_low, phi_high) = THETA_RANGE_RAD, PHI_RANGE_RAD
+        theta = theta_low + (theta_high - theta_low) * u[N_FINGERTIPS : 2 * N_FINGERTIPS]
+        phi = phi_low + (phi_high - phi_low) * u[2 * N_FINGERTIPS :]
         point = point_from_angles(theta, phi, self._radius)
         force = -self._spec.force_newton / self._radius * point
         return TactileReading(

@@ -37,16 +37,22 @@ def ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info: Fingertips) 
     if data.ncon == 0:
         return reading
     contacts = data.contact
+    geoms = contacts.geom
+    tip_geoms = [int(g) for g in info.fingertip_geom_ids]
+    on_tip = geoms == tip_geoms[0]
+    for geom in tip_geoms[1:]:
+        on_tip |= geoms == geom
+    touching = np.flatnonzero(np.logical_or.reduce(on_tip, axis=1)).tolist()
+    if not touching:  # no contact involves a fingertip
+        return reading
     frames = contacts.frame
     positions = contacts.pos
-    tip_geoms = [int(g) for g in info.fingertip_geom_ids]
     force_world = np.zeros((N_FINGERTIPS, 3))
     direction_world = np.zeros((N_FINGERTIPS, 3))
     normal_total = [0.0] * N_FINGERTIPS
     wrench = np.zeros(6)
-    for i, (geom1, geom2) in enumerate(contacts.geom.tolist()):
-        if geom1 not in tip_geoms and geom2 not in tip_geoms:
-            continue
+    for i in touching:
+        geom1, geom2 = geoms[i].tolist()
         mujoco.mj_contactForce(model, data, i, wrench)
         normal = float(wrench[0])
         if normal <= 0.0:

@@ -39,10 +39,13 @@ class _LocationNoiseStage:
         self._rng = rng
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
-        gauss = self._rng.standard_normal((N_FINGERTIPS, 3))
-        angle = self._rng.normal(0.0, self._std_rad, N_FINGERTIPS)
-        if not reading.has_contact.any():
+        # One draw of 4 x 2 normals is the stream of standard_normal((2, 3)), normal(0, std, 2);
+        # loc + scale * z is how Generator.normal maps each one.
+        z = self._rng.standard_normal(4 * N_FINGERTIPS)
+        if not reading.point.any():  # no contact point: nothing to move
             return reading
+        gauss = z[: 3 * N_FINGERTIPS].reshape(N_FINGERTIPS, 3)
+        angle = 0.0 + self._std_rad * z[3 * N_FINGERTIPS :]
         point = reading.point
         radius = np.sqrt(np.einsum("ij,ij->i", point, point))
         u = point / np.where(radius > 0.0, radius, 1.0)[:, None]  # zero rows stay zero

@@ -44,7 +44,7 @@ class TactileReading:
     @property
     def has_contact(self) -> np.ndarray:
         """Whether each fingertip reports a contact location, bool (2,)."""
-        return (self.point != 0.0).any(axis=1)
+        return np.logical_or.reduce(self.point != 0.0, axis=1)  # = .any(axis=1), less dispatch
 
     @property
     def normal_force(self) -> np.ndarray:

@@ -11,6 +11,9 @@ _MAX_SPEED = 100.0
 """[rad/s or m/s] any generalised velocity above this is treated as a blow-up."""
 
 
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+
+
 class PhysicsDiverged(RuntimeError):
     """The simulation produced non-finite or absurd state; the episode cannot go on."""
 
@@ -37,15 +40,16 @@ def step_joint_velocity(
     compensated. Raises :class:`PhysicsDiverged` instead of returning NaN state.
     """
     data.ctrl[robot.actuator_ids] = qdot
-    bad_before = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+    bad_qacc = data.warning[_BADQACC]
+    bad_before = bad_qacc.number
+    step = mujoco.mj_step
     for _ in range(substeps):
-        mujoco.mj_step(model, data)
+        step(model, data)
     mujoco.mj_forward(model, data)  # positions, contacts and forces of the final state
-    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number != bad_before:
+    if bad_qacc.number != bad_before:
         raise PhysicsDiverged(f"unstable simulation (bad acceleration) at t = {data.time:.3f} s")
-    if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+    speed = np.abs(data.qvel).max()  # NaN or inf when any velocity is
+    if not (np.isfinite(data.qpos).all() and np.isfinite(speed)):
         raise PhysicsDiverged(f"non-finite state at t = {data.time:.3f} s")
-    if np.abs(data.qvel).max() > _MAX_SPEED:
-        raise PhysicsDiverged(
-            f"velocity {np.abs(data.qvel).max():.3g} above {_MAX_SPEED} at t = {data.time:.3f} s"
-        )
+    if speed > _MAX_SPEED:
+        raise PhysicsDiverged(f"velocity {speed:.3g} above {_MAX_SPEED} at t = {data.time:.3f} s")
