@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 from typing import Any
 
@@ -200,6 +201,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self.model = _scene_model(setup.obj)
         self.data = mujoco.MjData(self.model)
         self._object_body = self.model.body(OBJECT_BODY).id
+        self._object_qpos_adr = int(self.model.joint(OBJECT_JOINT).qposadr[0])
         self._place_object(setup)
         q = self._pregrasp_configuration(setup)
         self.data.qpos[self.robot.qpos_adr] = q
@@ -286,10 +288,10 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             "reward_success": 0.0,
             "reward_knocked": 0.0,
         }
-        if np.isfinite(angle) and np.isfinite(self._true_angle):
+        if math.isfinite(angle) and math.isfinite(self._true_angle):
             rewards["reward_angle"] = c.reward_angle * (self._true_angle - angle)
         self._true_angle = angle
-        if np.isfinite(angle):
+        if math.isfinite(angle):
             self._last_touch = (angle, float(self.data.time))
 
         terminated = truncated = False
@@ -357,17 +359,18 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         return self.data.xpos[self._object_body]
 
     def _object_displacement(self) -> float:
-        return float(np.linalg.norm(self._object_pos() - self._object_start))
+        offset = self._object_pos() - self._object_start
+        return math.sqrt(offset.dot(offset))  # np.linalg.norm's arithmetic, less dispatch
 
     def _true_mean_angle(self, ideal: TactileReading) -> float:
         """Mean of phi_1, phi_2 [rad] from the true contacts; NaN unless both fingertips touch."""
-        if not np.all(in_contact(ideal.prob)):
+        if not in_contact(ideal.prob).all():
             return float("nan")
         points, normals = contacts_in_world(self.data, self.robot, ideal.point)
         return float(grasp_angles(points, normals).mean())
 
     def _info(self, ideal: TactileReading) -> dict[str, Any]:
-        adr = self.model.joint(OBJECT_JOINT).qposadr[0]
+        adr = self._object_qpos_adr
         return {
             "object_pos": self.data.qpos[adr : adr + 3].copy(),
             "object_quat": self.data.qpos[adr + 3 : adr + 7].copy(),

@@ -9,7 +9,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from reflex_envs.envs.grasp_interface import FORCE_RANGE
+from reflex_envs.envs.grasp_interface import FORCE_RANGE, N_JOINTS
 from reflex_envs.sensors import TactileReading
 from reflex_envs.sim.robot import RobotInfo
 
@@ -32,28 +32,56 @@ def contacts_in_world(
     return np.where(length > 0, data.site_xpos[ids] + offset, 0.0), normal
 
 
+def _layout(n_joints: int) -> tuple[tuple[str, int, int, tuple[int, ...]], ...]:
+    """(key, start, stop, shape) of every observation entry in one flat buffer (the shapes of
+    :func:`~reflex_envs.envs.grasp_interface.grasp_observation_space`)."""
+    shapes = {
+        "qpos": (n_joints,),
+        "qvel": (n_joints,),
+        "fingertip_pos": (2, 3),
+        "fingertip_quat": (2, 4),
+        "tactile_prob": (2,),
+        "tactile_point": (2, 3),
+        "tactile_force": (2, 3),
+        "contact_point": (2, 3),
+        "contact_normal": (2, 3),
+    }
+    layout, start = [], 0
+    for key, shape in shapes.items():
+        stop = start + int(np.prod(shape))
+        layout.append((key, start, stop, shape))
+        start = stop
+    return tuple(layout)
+
+
+_LAYOUT = _layout(N_JOINTS)
+_SLICES = {key: (start, stop, shape) for key, start, stop, shape in _LAYOUT}
+_SIZE = _LAYOUT[-1][2]
+
+
 def grasp_observation(
     data: mujoco.MjData, robot: RobotInfo, reading: TactileReading
 ) -> dict[str, np.ndarray]:
     """The observation (of :func:`~reflex_envs.envs.grasp_interface.grasp_observation_space`)
-    from ``data`` (joints and forward kinematics) and a tactile reading."""
+    from ``data`` (joints and forward kinematics) and a tactile reading.
+
+    The entries are float32 views of one new array per call (one conversion instead of nine).
+    """
     ids = robot.fingertip_site_ids
-    quat = np.empty((2, 4))
+    flat = np.empty(_SIZE)
+    view = {key: flat[a:b].reshape(shape) for key, (a, b, shape) in _SLICES.items()}
+    view["qpos"][:] = data.qpos[robot.qpos_adr]
+    view["qvel"][:] = data.qvel[robot.dof_adr]
+    view["fingertip_pos"][:] = data.site_xpos[ids]
+    quat = view["fingertip_quat"]
     for k, site in enumerate(ids):
         mujoco.mju_mat2Quat(quat[k], data.site_xmat[site])
-    point, normal = contacts_in_world(data, robot, reading.point)
-    f32 = np.float32
-    return {
-        "qpos": data.qpos[robot.qpos_adr].astype(f32),
-        "qvel": data.qvel[robot.dof_adr].astype(f32),
-        "fingertip_pos": data.site_xpos[ids].astype(f32),
-        "fingertip_quat": quat.astype(f32),
-        "tactile_prob": reading.prob.astype(f32),
-        "tactile_point": reading.point.astype(f32),
-        # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
-        "tactile_force": np.minimum(np.maximum(reading.force, -FORCE_RANGE), FORCE_RANGE).astype(
-            f32
-        ),
-        "contact_point": point.astype(f32),
-        "contact_normal": normal.astype(f32),
-    }
+    view["tactile_prob"][:] = reading.prob
+    view["tactile_point"][:] = reading.point
+    # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
+    np.minimum(np.maximum(reading.force, -FORCE_RANGE), FORCE_RANGE, out=view["tactile_force"])
+    view["contact_point"][:], view["contact_normal"][:] = contacts_in_world(
+        data, robot, reading.point
+    )
+    flat32 = flat.astype(np.float32)
+    return {key: flat32[a:b].reshape(shape) for key, (a, b, shape) in _SLICES.items()}
