@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -61,30 +62,73 @@ def test_reproduce_table1_rejects_bad_arguments() -> None:
     assert done.returncode != 0 and "unknown shapes ['cube']" in done.stderr
 
 
-def test_bench_speed_smoke(tmp_path: Path) -> None:
+BENCH_DENOMINATORS = {
+    "pusher_step_us": None,
+    "mj_step_us": None,
+    "grasp_floor_us": "mj_step_us",
+    "grasp_step_no_lift_us": "grasp_floor_us",
+    "grasp_lift_floor_us": "mj_step_us",
+    "grasp_lift_step_us": "grasp_lift_floor_us",
+    "grasp_random_step_us": "pusher_step_us",
+    "antipodal_mixed_step_us": "pusher_step_us",
+    "mj_step_reflex_us": None,
+    "reflex_predict_median_us": "mj_step_reflex_us",
+    "reflex_predict_p99_us": "mj_step_reflex_us",
+    "mink_median_us": None,
+    "reflex_qp_median_us": "mink_median_us",
+    "solver_shipped_us": None,
+    "solver_cone=pyramidal_us": "solver_shipped_us",
+    "grasp_single_env_step_us": None,
+    "grasp_async2_step_us": "grasp_single_env_step_us",
+    "control_period_ms": None,
+    "hardware_p99_ms": "control_period_ms",
+}
+"""What bench_speed must report, and what each figure is read against."""
+
+
+def test_bench_speed_reports_every_figure_beside_its_denominator(tmp_path: Path) -> None:
     out = tmp_path / "bench.json"
     done = _run(
         "scripts/bench_speed.py",
-        "--steps",
-        "300",
-        "--calls",
-        "300",
-        "--grasp-steps",
-        "50",
-        "--resets",
-        "2",
-        "--policy-steps",
-        "20",
-        "--hardware-seconds",
-        "2",
-        "--json",
-        str(out),
+        *("--steps", "200", "--calls", "200", "--grasp-steps", "40", "--lift-episodes", "1"),
+        *("--resets", "2", "--policy-steps", "20", "--qp-calls", "100", "--vector-steps", "20"),
+        *("--hardware-seconds", "1", "--json", str(out)),
     )
     assert done.returncode == 0, done.stderr
-    figures = json.loads(out.read_text())
-    assert figures["antipodal_mixed_steps_per_s"] > 0
-    assert figures["cfgd_field_us"]["median_us"] > 0
-    assert figures["grasp_no_lift_steps_per_s"] > 0
-    assert figures["qp_step_us"]["reflex_qp"]["median_us"] > 0
-    assert figures["reflex_policy_predict_us"]["median_us"] > 0
-    assert figures["hardware_loopback"]["latency_p50_ms"] > 0
+    output = done.stdout + done.stderr
+    assert "PIQP is setting" not in output and "infinity" not in output  # piqp's warnings
+    results = json.loads(out.read_text())
+    figures = results["figures"]
+    missing = sorted(set(BENCH_DENOMINATORS) - set(figures))
+    assert not missing, f"bench_speed lacks {missing}"
+    for key, figure in figures.items():
+        assert math.isfinite(figure["value"]) and figure["value"] > 0, key
+        denominator = figure["denominator"]
+        assert denominator == BENCH_DENOMINATORS.get(key, denominator), key
+        if denominator is None:
+            assert figure["ratio"] is None, key
+        else:
+            expected = figure["value"] / figures[denominator]["value"]
+            assert figure["ratio"] == pytest.approx(expected, rel=1e-12), key
+        # printed on one line: the value, then the denominator's label and value
+        lines = done.stdout.splitlines()
+        rows = [line for line in lines if line.strip().startswith(figure["label"] + "  ")]
+        assert len(rows) == 1, figure["label"]
+        if denominator is not None:
+            assert figures[denominator]["label"] in rows[0] and f"{figure['ratio']:.2f}x" in rows[0]
+    assert set(results["targets"]) <= set(figures)
+    assert all(math.isfinite(v) for v in results["checks"].values())
+
+
+def test_bench_speed_figures_reject_missing_denominators_and_non_finite_values() -> None:
+    from reflex_envs.benchmarking.speed import Figures
+
+    figures = Figures()
+    figures.add("floor", "floor", 100.0, "us")
+    figures.add("step", "step", 150.0, "us", "floor")
+    assert figures.items["step"].ratio == 1.5
+    with pytest.raises(ValueError, match="no figure 'mink' to divide by"):
+        figures.add("qp", "qp", 50.0, "us", "mink")
+    for bad in (float("nan"), float("inf"), 0.0):
+        with pytest.raises(ValueError, match="must be finite and > 0"):
+            figures.add("bad", "bad", bad, "us", "floor")

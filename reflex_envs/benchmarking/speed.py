@@ -8,6 +8,7 @@ command), interleaved with the steps they are the floor of.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
@@ -41,11 +42,16 @@ class Figures:
     def add(
         self, key: str, label: str, value: float, unit: str, denominator: str | None = None
     ) -> None:
-        """Record a figure; ``denominator`` must be a key added before."""
+        """Record a figure: finite and > 0; ``denominator`` must be a key added before."""
+        value = float(value)
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"figure {key!r} must be finite and > 0, got {value}")
         ratio = None
         if denominator is not None:
-            ratio = float(value) / self.items[denominator].value
-        self.items[key] = Figure(label, float(value), unit, denominator, ratio)
+            if denominator not in self.items:
+                raise ValueError(f"figure {key!r}: no figure {denominator!r} to divide by")
+            ratio = value / self.items[denominator].value
+        self.items[key] = Figure(label, value, unit, denominator, ratio)
 
     def as_json(self) -> dict[str, dict[str, object]]:
         return {key: asdict(figure) for key, figure in self.items.items()}

@@ -2,10 +2,21 @@
 
 from __future__ import annotations
 
+import math
+from functools import lru_cache
+
 import numpy as np
 
 from reflex_envs.control.kinematics.interface import Kinematics
 from reflex_envs.control.tasks.task import Residual, Task, check_weight
+
+
+@lru_cache(maxsize=8)
+def _switched_off(nv: int) -> Residual:
+    """The empty residual of a task with weight 0 (read-only arrays, shared)."""
+    A, b = np.zeros((0, nv)), np.zeros(0)
+    A.flags.writeable = b.flags.writeable = False
+    return Residual(A, b)
 
 
 class SiteVelocityTask(Task):
@@ -45,7 +56,7 @@ class SiteVelocityTask(Task):
     def set_target(self, target_world: np.ndarray) -> None:
         """Set the velocity to track, world frame, shape (3,)."""
         target = np.asarray(target_world, dtype=float)
-        if target.shape != (3,) or not np.isfinite(target).all():
+        if target.shape != (3,) or not all(map(math.isfinite, target.tolist())):
             raise ValueError(f"a velocity target must be 3 finite numbers, got {target_world}")
         self._target_world[:] = target
 
@@ -55,8 +66,8 @@ class SiteVelocityTask(Task):
 
     def compute_residual(self, kinematics: Kinematics) -> Residual:
         if self._weight == 0.0:  # switched off: skip the Jacobian
-            return Residual(np.zeros((0, kinematics.nv)), np.zeros(0))
-        root_weight = np.sqrt(self._weight)
+            return _switched_off(kinematics.nv)
+        root_weight = math.sqrt(self._weight)
         return Residual(
             root_weight * self.compute_jacobian(kinematics), root_weight * self._target_world
         )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import abc
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -35,7 +36,7 @@ class Residual(NamedTuple):
 def check_weight(weight: float) -> float:
     """A task weight as a float; a ValueError unless it is finite and >= 0."""
     value = float(weight)
-    if not np.isfinite(value) or value < 0.0:
+    if not math.isfinite(value) or value < 0.0:
         raise ValueError(f"a task weight must be finite and >= 0, got {weight}")
     return value
 
