@@ -16,7 +16,11 @@ from reflex_envs.control.reach import Reach
 from reflex_envs.control.tasks.angular_velocity_task import AngularVelocityTask
 from reflex_envs.control.tasks.linear_velocity_task import LinearVelocityTask
 from reflex_envs.control.tasks.posture_task import PostureTask
+from reflex_envs.control.tasks.site_velocity_task import set_targets
 from reflex_envs.sim.robot import FINGERTIPS, RobotInfo
+
+_NO_TWIST = np.zeros((2, 3))
+_NO_TWIST.flags.writeable = False
 
 
 class FingertipController:
@@ -76,15 +80,12 @@ class FingertipController:
                 rotated back into the valid region, else 0).
         """
         linear = np.asarray(linear_world, dtype=float)
-        angular = np.zeros((2, 3)) if angular_world is None else np.asarray(angular_world, float)
+        angular = _NO_TWIST if angular_world is None else np.asarray(angular_world, float)
         if linear.shape != (2, 3) or angular.shape != (2, 3) or len(angular_weights) != 2:
             raise ValueError("track needs (2, 3) velocities and two angular weights")
-        for task, velocity in zip(self.linear_tasks, linear, strict=True):
-            task.set_target(velocity)
-        for task, velocity, weight in zip(
-            self.angular_tasks, angular, angular_weights, strict=True
-        ):
-            task.set_target(velocity)
+        set_targets(self.linear_tasks, linear)
+        set_targets(self.angular_tasks, angular)
+        for task, weight in zip(self.angular_tasks, angular_weights, strict=True):
             task.weight = weight
         return self.qp.solve(q)
 

@@ -20,6 +20,8 @@ _MIN_WITNESS_GAP = 1e-12
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
 _LEVI_CIVITA[[0, 2, 1], [2, 1, 0], [1, 0, 2]] = -1.0
+_LEVI_CIVITA_JK_I = np.ascontiguousarray(_LEVI_CIVITA.transpose(1, 2, 0).reshape(9, 3))
+"""eps_ijk arranged as a (j k, i) matrix: (a_j b_k) @ it = a x b."""
 
 
 @dataclass
@@ -43,6 +45,8 @@ class _PairSet:
     pair p."""
     lever: np.ndarray
     """Work buffer: [(p - c) x n, n] per witness point, shape (k, 2, 6)."""
+    outer: np.ndarray
+    """Work buffer: outer products (p - c) n^T per witness point, shape (k, 2, 3, 3)."""
 
 
 class MujocoKinematics:
@@ -154,16 +158,19 @@ class MujocoKinematics:
             normal[undefined] = centre_gap / np.maximum(centre_norm, _MIN_WITNESS_GAP)
         # MuJoCo's motion dofs (w_j, v_j) at the tree's centre of mass c (as in mj_jac):
         # n . J(p)[:, j] = n . (v_j + w_j x (p - c)) = [(p - c) x n, n] . [w_j, v_j].
+        # (p - c) x n as one product: the outer products (p - c)_j n_k of all witness points
+        # contracted with the Levi-Civita symbol in a single matrix product (two nonzero
+        # terms per component, so the result is exactly the component-wise cross product).
+        k = len(distance)
+        outer = pair_set.outer
+        np.multiply((pair_set.witness - data.subtree_com[pair_set.root])[:, :, :, None],
+                    normal[:, None, None, :], out=outer)  # fmt: skip
         lever = pair_set.lever
-        lever[:, :, :3] = np.einsum(
-            "ijk,paj,pk->pai",
-            _LEVI_CIVITA,
-            pair_set.witness - data.subtree_com[pair_set.root],
-            normal,
-        )
+        lever[:, :, :3] = (outer.reshape(2 * k, 9) @ _LEVI_CIVITA_JK_I).reshape(k, 2, 3)
         lever[:, :, 3:] = normal[:, None]
         motion = data.cdof if self._dof_order is None else data.cdof[self._dof_order]
-        jacobian = np.einsum("pav,pav->pv", lever @ motion.T, pair_set.signed_moves)
+        lever_motion = (lever.reshape(2 * k, 6) @ motion.T).reshape(k, 2, -1)
+        jacobian = np.einsum("pav,pav->pv", lever_motion, pair_set.signed_moves)
         return PairDistances(distance, jacobian)
 
     def _pair_set(self, pairs: Sequence[GeomPair]) -> _PairSet:
@@ -197,4 +204,5 @@ class MujocoKinematics:
                 (-self._moves_body[bodies[:, 0]], self._moves_body[bodies[:, 1]]), axis=1
             ),
             lever=np.zeros((len(pairs), 2, 6)),
+            outer=np.zeros((len(pairs), 2, 3, 3)),
         )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -71,3 +72,19 @@ class SiteVelocityTask(Task):
         return Residual(
             root_weight * self.compute_jacobian(kinematics), root_weight * self._target_world
         )
+
+
+def set_targets(tasks: Sequence[SiteVelocityTask], targets_world: np.ndarray) -> None:
+    """``tasks[i].set_target(targets_world[i])`` for every task, checked once for all.
+
+    Args:
+        tasks: Site velocity tasks.
+        targets_world: Their velocities, world frame, shape (len(tasks), 3).
+    """
+    targets = np.asarray(targets_world, dtype=float)
+    if targets.shape != (len(tasks), 3) or not np.isfinite(targets).all():
+        raise ValueError(
+            f"velocity targets must be {len(tasks)} x 3 finite numbers, got {targets_world}"
+        )
+    for task, target in zip(tasks, targets, strict=True):
+        task._target_world[:] = target
