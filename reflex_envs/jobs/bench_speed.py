@@ -1,40 +1,78 @@
-"""Speed of the environments and controllers, side by side with anchors in the same run.
+"""Speed of the environments and controllers, each figure beside its denominator, from one run.
 
-Timings on a shared machine are noisy: read the ratios between rows of one run, not the absolute
-figures across runs.
+Every timed figure is divided by the figure it is read against, measured in the same run: the
+physics floor of the same control steps (5 mj_step + mj_forward on a copy of the env's state
+just before each step), one mj_step of the same scene, mink on the same QP, Pusher-v5, one env.
+Timings on a shared machine are noisy: read the ratios, not the absolute figures across runs.
 
     reflex-bench-speed
-    reflex-bench-speed --steps 20000 --json results/bench_speed.json
+    reflex-bench-speed --hardware-seconds 10 --json docs/data/bench_speed.json
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import platform
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
 import mink
+import mujoco
 import numpy as np
 
+import reflex_envs  # noqa: F401  (registers the environments)
 from reflex_envs.benchmarking import resolve_policy
-from reflex_envs.cli import check_extra, check_output
+from reflex_envs.benchmarking.speed import (
+    CLOCK,
+    Figures,
+    FloorTimer,
+    call_times_ns,
+    env_step_us,
+    integration_state,
+    median_us,
+    p99_us,
+)
+from reflex_envs.cli import check_extra, check_output, docstring_parser
 from reflex_envs.control import DEFAULT_COLLISION_PAIRS, FingertipController
+from reflex_envs.control.kinematics.mujoco_backend import MAX_DISTANCE
 from reflex_envs.envs.grasp import HOME_ARM
+from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.sim.robot import FINGERTIPS, JOINTS
 from reflex_envs.sim.scene import build_controller_model
 
+TARGETS = {
+    "grasp_step_no_lift_us": 1.5,
+    "grasp_lift_step_us": 2.0,
+    "reflex_predict_median_us": 7.0,
+    "reflex_predict_p99_us": 25.0,
+    "reflex_qp_median_us": 1 / 3,
+    "grasp_async2_step_us": 1 / 1.6,
+}
+"""Aims as the largest ratio to each figure's denominator."""
 
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--steps", type=int, default=10_000, help="env steps per measurement")
+SOLVER_CANDIDATES: dict[str, dict[str, object]] = {
+    "shipped": {},
+    "iterations=20": {"iterations": 20},
+    "tolerance=1e-6": {"tolerance": 1e-6},
+    "cone=pyramidal": {"cone": mujoco.mjtCone.mjCONE_PYRAMIDAL},
+    "noslip_iterations=5": {"noslip_iterations": 5},
+    "noslip_iterations=10": {"noslip_iterations": 10},
+    "jacobian=dense": {"jacobian": mujoco.mjtJacobian.mjJAC_DENSE},
+    "jacobian=sparse": {"jacobian": mujoco.mjtJacobian.mjJAC_SPARSE},
+}
+"""Simulator settings timed on a copy of the Grasp scene (the shipped MJCF is unchanged)."""
+
+
+def parse_args(argv: list[str] | None = None):
+    parser = docstring_parser(__doc__)
+    parser.add_argument("--steps", type=int, default=10_000, help="Pusher/Antipodal env steps")
     parser.add_argument("--calls", type=int, default=20_000, help="calls per function timing")
-    parser.add_argument("--grasp-steps", type=int, default=3000, help="Grasp-v0 steps per rate")
+    parser.add_argument("--grasp-steps", type=int, default=3000, help="timed Grasp-v0 steps")
+    parser.add_argument("--lift-episodes", type=int, default=4, help="lift tests timed")
     parser.add_argument("--resets", type=int, default=30, help="Grasp-v0 resets timed")
     parser.add_argument("--policy-steps", type=int, default=2000, help="ReflexPolicy calls timed")
+    parser.add_argument("--qp-calls", type=int, default=3000, help="QP / mink calls per round")
+    parser.add_argument("--vector-steps", type=int, default=1000, help="vector env steps")
     parser.add_argument(
         "--hardware-seconds", type=float, default=60.0,
         help="loopback run of the hardware protocol at 200 Hz [s]; 0 skips it",
@@ -48,57 +86,136 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def env_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
-    """Random-action steps per second, resets included when an episode ends."""
+def no_lift(action: np.ndarray) -> np.ndarray:
+    """The action with the lift request off."""
+    action = action.copy()
+    action[15] = -1.0
+    return action
+
+
+def grasp_steps(figures: Figures, env: gym.Env, steps: int, seed: int) -> None:
+    """Grasp-v0 steps with random joint actions and no lift, each beside its physics floor."""
+    unwrapped = env.unwrapped
     env.action_space.seed(seed)
-    actions = [env.action_space.sample() for _ in range(min(steps, 5000))]
+    floor = FloorTimer.new(unwrapped.config.substeps)
+    step_ns = []
     env.reset(seed=seed)
-    start = time.perf_counter()
-    for i in range(steps):
-        *_, terminated, truncated, _ = env.step(actions[i % len(actions)])
+    while len(step_ns) < steps:
+        action = no_lift(env.action_space.sample())
+        ctrl = unwrapped.data.ctrl.copy()
+        ctrl[unwrapped.robot.actuator_ids] = action[:15] * unwrapped.robot.v_max
+        floor.time(unwrapped.model, unwrapped.data, ctrl)
+        t0 = CLOCK()
+        *_, terminated, truncated, _ = env.step(action)
+        step_ns.append(CLOCK() - t0)
         if terminated or truncated:
             env.reset()
-    return steps / (time.perf_counter() - start)
+    figures.add("mj_step_us", "mj_step, Grasp scene (random joint actions)",
+                median_us(floor.mj_step_ns), "us")  # fmt: skip
+    figures.add("grasp_floor_us", "physics floor, 5 mj_step + mj_forward",
+                median_us(floor.floor_ns), "us", "mj_step_us")  # fmt: skip
+    figures.add("grasp_step_no_lift_us", "Grasp-v0 step, random joint actions, no lift",
+                median_us(step_ns), "us", "grasp_floor_us")  # fmt: skip
 
 
-def call_times_us(fn: Callable[[], object], calls: int) -> dict[str, float]:
-    """Median and p99 of single calls [us] (each call timed on its own)."""
-    for _ in range(min(calls, 1000)):
-        fn()
-    times = np.empty(calls)
-    clock = time.perf_counter_ns
-    for i in range(calls):
-        t0 = clock()
-        fn()
-        times[i] = clock() - t0
-    return {
-        "median_us": float(np.median(times) / 1e3),
-        "p99_us": float(np.percentile(times, 99) / 1e3),
-    }
+def lift_steps(figures: Figures, env: gym.Env, episodes: int, seed: int) -> None:
+    """Steps of the scripted lift test (a QP per step) beside their physics floor."""
+    unwrapped = env.unwrapped
+    env.action_space.seed(seed)
+    floor = FloorTimer.new(unwrapped.config.substeps)
+    step_ns = []
+    for k in range(episodes):
+        env.reset(seed=seed + k)
+        for _ in range(20):  # close a little first
+            env.step(no_lift(env.action_space.sample()))
+        action = env.action_space.sample()
+        action[15] = 1.0
+        done = False
+        while not done:
+            floor.time(unwrapped.model, unwrapped.data, None)
+            t0 = CLOCK()
+            *_, terminated, truncated, _ = env.step(action)
+            step_ns.append(CLOCK() - t0)
+            done = terminated or truncated
+    figures.add("grasp_lift_floor_us", "physics floor of the lift-test steps",
+                median_us(floor.floor_ns), "us", "mj_step_us")  # fmt: skip
+    figures.add("grasp_lift_step_us", "Grasp-v0 lift-test step (QP each step)",
+                median_us(step_ns), "us", "grasp_lift_floor_us")  # fmt: skip
 
 
-def qp_step_times_us(calls: int) -> dict[str, dict[str, float]]:
-    """One eq. (6) step (kinematics, 18 collision rows, piqp) vs mink.solve_ik on the same task.
+def reflex_predict(
+    figures: Figures, steps: int, seed: int
+) -> tuple[mujoco.MjModel, list[np.ndarray]]:
+    """ReflexPolicy("cfgd").predict in its QP modes (closing, adjusting) on real episodes.
 
-    Both track the same two fingertip velocities from the same configuration with joint
-    position, velocity and collision limits; mink's variable is dq = v dt (its own formulation).
-    The two are timed interleaved, three rounds, best median each (the machine is shared).
+    Beside each call, one mj_step of a copy of the scene's state is timed: with the object in
+    the hand it costs about twice the mj_step of random joint actions, which is the
+    denominator (the stricter ratio).
+    Returns the first episode's scene and its integration states (for the solver candidates).
     """
-    dt = 0.005
+    env = gym.make("ReflexEnvs/Grasp-v0")
+    unwrapped = env.unwrapped
+    policy = resolve_policy("cfgd")
+    floor = FloorTimer.new(1)
+    times: list[float] = []
+    states: list[np.ndarray] = []
+    episode = 0
+    while len(times) < steps:
+        obs, _ = env.reset(seed=seed + episode)
+        policy.reset()
+        done = False
+        while not done and len(times) < steps:
+            floor.time(unwrapped.model, unwrapped.data, None)
+            if episode == 0:
+                scene = unwrapped.model
+                states.append(integration_state(unwrapped.model, unwrapped.data))
+            t0 = CLOCK()
+            action, _ = policy.predict(obs)
+            elapsed = CLOCK() - t0
+            if action[15] <= 0:  # lift-phase calls skip the QP
+                times.append(elapsed)
+            obs, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+        episode += 1
+    figures.add("mj_step_reflex_us", "mj_step, Grasp scene (reflex episodes, in contact)",
+                median_us(floor.mj_step_ns), "us", "mj_step_us")  # fmt: skip
+    # Against the scene's mj_step without grasp contacts (the cheaper one): the stricter ratio.
+    figures.add("reflex_predict_median_us", "ReflexPolicy('cfgd').predict, QP modes, median",
+                median_us(times), "us", "mj_step_us")  # fmt: skip
+    figures.add("reflex_predict_p99_us", "ReflexPolicy('cfgd').predict, QP modes, p99",
+                p99_us(times), "us", "mj_step_us")  # fmt: skip
+    env.close()
+    return scene, states
+
+
+def qp_against_mink(figures: Figures, checks: dict, calls: int) -> None:
+    """One eq. (6) step vs mink.solve_ik (piqp) on the same tasks and limits.
+
+    Both track two fingertip velocities from one configuration under the joint velocity box,
+    the joint position box over the horizon H and all 18 collision rows over H. mink's variable
+    is dq = qdot dt: its position gain dt / H bounds dq by (q_lim - q) dt / H and its collision
+    gain dt^2 / H bounds n.J dq by (d - eps) dt / H, the same bounds as ours; its collision
+    detection distance covers every pair (a finite bound on every row, as ours). Timed
+    interleaved, three rounds, best median each (the machine is shared). The checks give each
+    solution's fingertip velocity error: both track the task; their joint velocities differ in
+    the damping-only directions, which mink's dq variable leaves below piqp's tolerances.
+    """
+    dt, horizon, margin = 0.005, 0.05, 0.003
     q = np.concatenate([HOME_ARM, np.zeros(8)])
     v = np.array([[0.05, 0.0, -0.1], [-0.05, 0.0, -0.1]])  # fingertip velocities [m/s], world
     model = build_controller_model()
-    ours = FingertipController(model)
+    ours = FingertipController(model, horizon=horizon, min_distance=margin)
     conf = mink.Configuration(model)
     tasks = [mink.FrameTask(t, "site", position_cost=1.0, orientation_cost=0.0) for t in FINGERTIPS]
     limits = [
-        mink.ConfigurationLimit(model),
+        mink.ConfigurationLimit(model, gain=dt / horizon),
         mink.VelocityLimit(model, dict(zip(JOINTS, ours.robot.v_max, strict=True))),
         mink.CollisionAvoidanceLimit(
             model,
             [([a], [b]) for a, b in DEFAULT_COLLISION_PAIRS],
-            minimum_distance_from_collisions=0.003,
-            collision_detection_distance=0.05,
+            gain=dt * dt / horizon,
+            minimum_distance_from_collisions=margin,
+            collision_detection_distance=MAX_DISTANCE,
         ),
     ]
 
@@ -113,158 +230,160 @@ def qp_step_times_us(calls: int) -> dict[str, dict[str, float]]:
             )
         return mink.solve_ik(conf, tasks, dt, "piqp", damping=1e-6, limits=limits)
 
-    rounds = {"reflex_qp": [], "mink_solve_ik": []}
+    solutions = {"ours": ours.track(q, v).qdot, "mink": mink_step()}  # ours updates q
+    jacobian = np.vstack([ours.kinematics.site_jacobian(tip)[:3] for tip in FINGERTIPS])
+    for name, qdot in solutions.items():
+        error = np.abs(jacobian @ qdot - v.reshape(-1)).max()
+        checks[f"qp_{name}_fingertip_velocity_error_m_s"] = float(error)
+    rounds: dict[str, list[np.ndarray]] = {"ours": [], "mink": []}
     for _ in range(3):
-        rounds["reflex_qp"].append(call_times_us(lambda: ours.track(q, v), calls))
-        rounds["mink_solve_ik"].append(call_times_us(mink_step, calls))
-    return {k: min(r, key=lambda t: t["median_us"]) for k, r in rounds.items()}
+        rounds["ours"].append(call_times_ns(lambda: ours.track(q, v), calls))
+        rounds["mink"].append(call_times_ns(mink_step, calls))
+    best = {k: min(r, key=np.median) for k, r in rounds.items()}
+    figures.add("mink_median_us", "mink.solve_ik (piqp), same QP, median",
+                median_us(best["mink"]), "us")  # fmt: skip
+    figures.add("mink_p99_us", "mink.solve_ik (piqp), same QP, p99",
+                p99_us(best["mink"]), "us")  # fmt: skip
+    figures.add("reflex_qp_median_us", "ReflexQP step eq. (6), median",
+                median_us(best["ours"]), "us", "mink_median_us")  # fmt: skip
+    figures.add("reflex_qp_p99_us", "ReflexQP step eq. (6), p99",
+                p99_us(best["ours"]), "us", "mink_p99_us")  # fmt: skip
 
 
-def grasp_reset_times_s(env: gym.Env, resets: int, seed: int) -> dict[str, float]:
-    """Median and max of ``env.reset`` [s] (object draw, scene, reach to the pre-grasp)."""
-    times = []
-    for k in range(resets):
-        start = time.perf_counter()
-        env.reset(seed=seed + k)
-        times.append(time.perf_counter() - start)
-    return {"median_s": float(np.median(times)), "max_s": float(np.max(times))}
+def solver_candidates(figures: Figures, model: mujoco.MjModel, states: list[np.ndarray]) -> None:
+    """mj_step of the Grasp scene under candidate simulator settings, round robin, 3 rounds."""
+    import copy
+
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    runs = {}
+    for name, settings in SOLVER_CANDIDATES.items():
+        candidate = copy.deepcopy(model)
+        for field, value in settings.items():
+            setattr(candidate.opt, field, value)
+        runs[name] = (candidate, mujoco.MjData(candidate), [])
+    for _ in range(3):
+        for candidate, data, times in runs.values():
+            for state in states:
+                mujoco.mj_setState(candidate, data, state, spec)
+                t0 = CLOCK()
+                mujoco.mj_step(candidate, data)
+                times.append(CLOCK() - t0)
+    for name, (_, _, times) in runs.items():
+        key = "solver_shipped_us" if name == "shipped" else f"solver_{name}_us"
+        den = None if name == "shipped" else "solver_shipped_us"
+        figures.add(key, f"mj_step, reflex episode states, {name}", median_us(times), "us", den)
 
 
-def reflex_predict_times_us(steps: int, seed: int) -> dict[str, float]:
-    """ReflexPolicy("cfgd").predict [us] (estimation, mode logic, fields, QP) on real episodes.
-
-    The env runs the "paper" sensor on the paper objects; only predict is timed, every call of a
-    closing or adjusting step (lift-phase calls, which skip the QP, are left out).
-    """
-    env = gym.make("ReflexEnvs/Grasp-v0")
-    policy = resolve_policy("cfgd")
-    times: list[float] = []
-    episode = 0
-    while len(times) < steps:
-        obs, _ = env.reset(seed=seed + episode)
-        policy.reset()
-        episode += 1
-        done = False
-        while not done and len(times) < steps:
-            t0 = time.perf_counter_ns()
-            action, _ = policy.predict(obs)
-            elapsed = time.perf_counter_ns() - t0
-            if action[15] <= 0:
-                times.append(elapsed)
-            obs, _, terminated, truncated, _ = env.step(action)
-            done = terminated or truncated
-    arr = np.array(times) / 1e3
-    return {"median_us": float(np.median(arr)), "p99_us": float(np.percentile(arr, 99))}
+def vector_envs(figures: Figures, steps: int, seed: int) -> None:
+    """Agent steps through gym.make_vec(async, 2 envs) against one env, random joint actions."""
+    single = gym.make("ReflexEnvs/Grasp-v0")
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, (steps, 2, 16)).astype(np.float32)
+    actions[:, :, 15] = -1.0
+    single.reset(seed=seed)
+    start = CLOCK()
+    for i in range(steps):
+        *_, terminated, truncated, _ = single.step(actions[i, 0])
+        if terminated or truncated:
+            single.reset()
+    figures.add("grasp_single_env_step_us", "Grasp-v0, one env, per agent step",
+                (CLOCK() - start) / steps / 1e3, "us")  # fmt: skip
+    vec = gym.make_vec("ReflexEnvs/Grasp-v0", 2, vectorization_mode="async")
+    vec.reset(seed=seed)
+    start = CLOCK()
+    for i in range(steps):
+        vec.step(actions[i])
+    elapsed = CLOCK() - start
+    vec.close()
+    figures.add("grasp_async2_step_us", "Grasp-v0, make_vec async x2, per agent step",
+                elapsed / (2 * steps) / 1e3, "us", "grasp_single_env_step_us")  # fmt: skip
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
-    results: dict[str, object] = {
-        "machine": f"{platform.processor() or platform.machine()}, "
-        f"python {platform.python_version()}"
-    }
-    rows: list[tuple[str, str]] = []
-
+def anchors_and_antipodal(figures: Figures, args) -> None:
     try:
         pusher = gym.make("Pusher-v5")
-    except Exception as exc:  # noqa: BLE001 - the anchor is optional (gymnasium[mujoco] extras)
-        rows.append(("Pusher-v5 (anchor)", f"unavailable: {exc}"))
-    else:
-        rate = env_steps_per_second(pusher, args.steps, args.seed)
-        results["pusher_v5_steps_per_s"] = rate
-        rows.append(("Pusher-v5 (anchor) steps/s", f"{rate:,.0f}"))
-
+    except Exception as exc:  # noqa: BLE001 - the anchor needs gymnasium[mujoco]
+        raise SystemExit(f"the Pusher-v5 anchor is unavailable: {exc}") from exc
+    figures.add("pusher_step_us", "Pusher-v5 step (anchor), random actions",
+                env_step_us(pusher, args.steps, args.seed), "us")  # fmt: skip
     for shape in ("mixed", "ellipsoid", "superquadric", "torus"):
         env = gym.make("ReflexEnvs/Antipodal-v0", shape=shape)
-        rate = env_steps_per_second(env, args.steps, args.seed)
-        results[f"antipodal_{shape}_steps_per_s"] = rate
-        rows.append((f"Antipodal-v0 ({shape}) steps/s", f"{rate:,.0f}"))
-    # The same ellipsoid episodes without Gymnasium's wrappers (TimeLimit, order and env checks).
-    raw = gym.make("ReflexEnvs/Antipodal-v0", shape="ellipsoid")
-    rate = env_steps_per_second(gym.wrappers.TimeLimit(raw.unwrapped, 1000), args.steps, args.seed)
-    results["antipodal_ellipsoid_bare_steps_per_s"] = rate
-    rows.append(("Antipodal-v0 (ellipsoid, TimeLimit only) steps/s", f"{rate:,.0f}"))
+        figures.add(f"antipodal_{shape}_step_us", f"Antipodal-v0 ({shape}) step",
+                    env_step_us(env, args.steps, args.seed), "us", "pusher_step_us")  # fmt: skip
 
+
+def antipodal_policy(figures: Figures, args) -> None:
     env = gym.make("ReflexEnvs/Antipodal-v0")
     obs, _ = env.reset(seed=args.seed)
     c = obs["contact_point"].astype(float)
     n = obs["contact_normal"].astype(float)
     policy = resolve_policy("antipodal_cfgd")  # the CFGD field at its default speed 0.05
-    field = call_times_us(lambda: policy.field(c, n), args.calls)
-    results["cfgd_field_us"] = field
-    rows.append(
-        (
-            "CFGD field eq. (8), one evaluation [us]",
-            f"median {field['median_us']:.1f}, p99 {field['p99_us']:.1f}",
-        )
-    )
-    pred = call_times_us(lambda: policy.predict(obs), args.calls)
-    results["antipodal_policy_predict_us"] = pred
-    rows.append(
-        (
-            "AntipodalPolicy.predict [us]",
-            f"median {pred['median_us']:.1f}, p99 {pred['p99_us']:.1f}",
-        )
-    )
+    field = call_times_ns(lambda: policy.field(c, n), args.calls)
+    figures.add("cfgd_field_us", "CFGD field eq. (8), one evaluation, median",
+                median_us(field), "us", "mj_step_us")  # fmt: skip
+    pred = call_times_ns(lambda: policy.predict(obs), args.calls)
+    figures.add("antipodal_predict_us", "AntipodalPolicy.predict, median",
+                median_us(pred), "us", "mj_step_us")  # fmt: skip
 
+
+def grasp_rates(figures: Figures, env: gym.Env, args) -> None:
+    figures.add("grasp_random_step_us", "Grasp-v0 step, random actions (lifts, resets)",
+                env_step_us(env, args.grasp_steps, args.seed), "us", "pusher_step_us")  # fmt: skip
+    times = []
+    for k in range(args.resets):
+        t0 = CLOCK()
+        env.reset(seed=args.seed + k)
+        times.append(CLOCK() - t0)
+    figures.add("grasp_reset_us", "Grasp-v0 reset (object, scene, reach), median",
+                median_us(times), "us", "grasp_step_no_lift_us")  # fmt: skip
+
+
+def hardware(figures: Figures, checks: dict, seconds: float) -> None:
+    from reflex_envs.hardware.latency import measure_loopback_latency
+
+    lat = measure_loopback_latency(seconds)
+    period_ms = GraspTaskConfig().substeps * build_controller_model().opt.timestep * 1e3
+    figures.add("control_period_ms", "control period", period_ms, "ms")
+    figures.add("hardware_p50_ms", f"hardware loopback state->command p50 ({seconds:.0f} s)",
+                lat["latency_p50_ms"], "ms", "control_period_ms")  # fmt: skip
+    figures.add("hardware_p99_ms", f"hardware loopback state->command p99 ({seconds:.0f} s)",
+                lat["latency_p99_ms"], "ms", "control_period_ms")  # fmt: skip
+    checks["hardware_missed_cycles_share"] = float(lat["missed_share"])
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    figures = Figures()
+    checks: dict[str, float] = {}
+    anchors_and_antipodal(figures, args)
     grasp = gym.make("ReflexEnvs/Grasp-v0")
-    rate = env_steps_per_second(grasp, args.grasp_steps, args.seed)
-    results["grasp_random_steps_per_s"] = rate
-    rows.append(("Grasp-v0 random actions steps/s", f"{rate:,.0f}"))
-    # The same without lift requests: the policy phase alone (no scripted lift, no resets).
-    no_lift = gym.wrappers.TransformAction(
-        grasp, lambda a: np.concatenate([a[:15], [-1.0]]).astype(np.float32), grasp.action_space
-    )
-    rate = env_steps_per_second(no_lift, args.grasp_steps, args.seed)
-    results["grasp_no_lift_steps_per_s"] = rate
-    rows.append(("Grasp-v0 random joint actions, no lift, steps/s", f"{rate:,.0f}"))
-    reset = grasp_reset_times_s(grasp, args.resets, args.seed)
-    results["grasp_reset_s"] = reset
-    rows.append(("Grasp-v0 reset [s]", f"median {reset['median_s']:.3f}, max {reset['max_s']:.3f}"))
-
-    qp = qp_step_times_us(min(args.calls, 3000))
-    results["qp_step_us"] = qp
-    for name, label in (
-        ("reflex_qp", "ReflexQP step, eq. (6)"),
-        ("mink_solve_ik", "mink.solve_ik"),
-    ):
-        rows.append(
-            (f"{label} [us]", f"median {qp[name]['median_us']:.0f}, p99 {qp[name]['p99_us']:.0f}")
-        )
-    speedup = qp["mink_solve_ik"]["median_us"] / qp["reflex_qp"]["median_us"]
-    results["qp_speedup_over_mink"] = speedup
-    rows.append(("mink.solve_ik / ReflexQP", f"{speedup:.1f}x"))
-
-    pred = reflex_predict_times_us(args.policy_steps, args.seed)
-    results["reflex_policy_predict_us"] = pred
-    rows.append(("ReflexPolicy('cfgd').predict [us]",
-                 f"median {pred['median_us']:.0f}, p99 {pred['p99_us']:.0f}"))  # fmt: skip
-
+    grasp_steps(figures, grasp, args.grasp_steps, args.seed)
+    antipodal_policy(figures, args)
+    lift_steps(figures, grasp, args.lift_episodes, args.seed)
+    grasp_rates(figures, grasp, args)
+    solver_candidates(figures, *reflex_predict(figures, args.policy_steps, args.seed))
+    qp_against_mink(figures, checks, args.qp_calls)
+    vector_envs(figures, args.vector_steps, args.seed)
     if args.hardware_seconds > 0:
-        from reflex_envs.hardware.latency import measure_loopback_latency
+        hardware(figures, checks, args.hardware_seconds)
 
-        lat = measure_loopback_latency(args.hardware_seconds)
-        results["hardware_loopback"] = lat
-        rows.append(
-            (
-                f"Hardware loopback state->command [ms] ({args.hardware_seconds:.0f} s)",
-                f"p50 {lat['latency_p50_ms']:.2f}, p99 {lat['latency_p99_ms']:.2f}",
-            )
-        )
-        rows.append(("Hardware loopback missed cycles", f"{100 * lat['missed_share']:.2f} %"))
-
-    if "pusher_v5_steps_per_s" in results:
-        ratio = results["grasp_random_steps_per_s"] / results["pusher_v5_steps_per_s"]
-        results["grasp_over_pusher"] = ratio
-        rows.append(("Grasp-v0 (random actions) / Pusher-v5", f"{ratio:.2f}x"))
-        ratio = results["antipodal_mixed_steps_per_s"] / results["pusher_v5_steps_per_s"]
-        results["antipodal_over_pusher"] = ratio
-        rows.append(("Antipodal-v0 (mixed) / Pusher-v5", f"{ratio:.2f}x"))
-
-    width = max(len(name) for name, _ in rows) + 2
+    results = {
+        "machine": f"{platform.processor() or platform.machine()}, "
+        f"python {platform.python_version()}, mujoco {mujoco.__version__}",
+        "figures": figures.as_json(),
+        "targets": {k: v for k, v in TARGETS.items() if k in figures.items},
+        "checks": checks,
+    }
     print(f"bench_speed on {results['machine']}")
-    for name, value in rows:
-        print(f"  {name.ljust(width)}{value}")
+    for row in figures.table():
+        print(f"  {row}")
+    print("aims (ratio to the denominator):")
+    for key, limit in results["targets"].items():
+        ratio = figures.items[key].ratio
+        verdict = "meets" if ratio <= limit else "misses"
+        print(f"  {figures.items[key].label}: {ratio:.2f}x, aim <= {limit:.2f}x: {verdict}")
+    for key, value in checks.items():
+        print(f"  {key}: {value:.3g}")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(results, indent=2) + "\n")
