@@ -1,5 +1,8 @@
 """Benchmark policies on the Grasp envs: episodes, statistics, JSON and tables.
 
+Episodes run on a backend (:mod:`reflex_envs.benchmarking.backends`: this process, a local
+process pool or Ray tasks) through :func:`run_jobs`.
+
 The figures (:mod:`reflex_envs.benchmarking.figures`) and rendered frames and videos
 (:mod:`reflex_envs.benchmarking.frames`) need the ``plots`` extra and are imported on their own.
 """
@@ -13,9 +16,7 @@ from reflex_envs.benchmarking.episodes import (
     benchmark_jobs,
     episode_env_kwargs,
     make_policy,
-    run_benchmark,
     run_job,
-    run_jobs,
 )
 from reflex_envs.benchmarking.policy_specs import (
     POLICY_REGISTRY,
@@ -25,6 +26,7 @@ from reflex_envs.benchmarking.policy_specs import (
     resolve_policy,
     valid_specs,
 )
+from reflex_envs.benchmarking.runner import Interrupted, run_benchmark, run_jobs
 from reflex_envs.benchmarking.summary import (
     ALL_FAMILIES,
     Summary,
@@ -43,6 +45,7 @@ __all__ = [
     "AngleTrace",
     "EpisodeJob",
     "EpisodeRecord",
+    "Interrupted",
     "PolicySource",
     "PolicySpecError",
     "Summary",

@@ -2,7 +2,7 @@
 
 Every episode gets a fresh env and a fresh policy (resolved from its spec, or a deep copy of the
 object given), so a record depends only on (policy, env id, env kwargs, seed): the same in any
-order and with any number of worker processes.
+order, in any process and on any machine. :mod:`~reflex_envs.benchmarking.runner` runs them.
 """
 
 from __future__ import annotations
@@ -10,14 +10,11 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
-from multiprocessing import get_context
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from tqdm import tqdm
 
 from reflex_envs.benchmarking.policy_specs import resolve_policy
 from reflex_envs.envs.grasp_interface import measured_mean_angle
@@ -221,44 +218,3 @@ def benchmark_jobs(
         for env_id in envs
         for k in range(episodes)
     ]
-
-
-def run_jobs(
-    jobs: Sequence[EpisodeJob], workers: int = 1, progress: bool = False
-) -> list[EpisodeRecord]:
-    """Records of ``jobs``, in their order, run in ``workers`` processes (1: in this one)."""
-    records: list[EpisodeRecord | None] = [None] * len(jobs)
-    with tqdm(total=len(jobs), desc="episodes", unit="ep", disable=not progress) as bar:
-        if workers <= 1:
-            for i, job in enumerate(jobs):
-                records[i] = run_job(job)
-                bar.update()
-        else:
-            context = get_context("spawn")  # no fork of a process holding MuJoCo/BLAS threads
-            with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-                futures = {pool.submit(run_job, job): i for i, job in enumerate(jobs)}
-                for future in as_completed(futures):
-                    records[futures[future]] = future.result()
-                    bar.update()
-    return records
-
-
-def run_benchmark(
-    policies: Sequence[str] | Mapping[str, PolicySource],
-    envs: Sequence[str],
-    episodes: int,
-    seed: int = 0,
-    workers: int = 1,
-    env_kwargs: Mapping[str, Any] | None = None,
-    trace_episodes: int = 0,
-    progress: bool = False,
-    balance_sizes: bool = False,
-) -> list[EpisodeRecord]:
-    """Run every policy on every env for ``episodes`` seeds; records policy-major, seed-minor.
-
-    ``policies``: specs (each its own label) or ``{label: spec or policy object}``.
-    ``env_kwargs`` go to every ``gym.make``; the first ``trace_episodes`` episodes of each
-    (policy, env) also record an :class:`AngleTrace`.
-    """
-    jobs = benchmark_jobs(policies, envs, episodes, seed, env_kwargs, trace_episodes, balance_sizes)
-    return run_jobs(jobs, workers, progress)

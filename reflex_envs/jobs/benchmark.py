@@ -1,13 +1,13 @@
 """Benchmark policies x Grasp envs x seeds: lift success and the grasp angle at lift.
 
 Episode k of every env uses seed ``--seed + k`` for every policy, in a fresh env with a fresh
-policy, so results are identical whatever ``--workers``. Each env draws its object (family,
-size, pose, pre-grasp error) at random from the seed, so families are not exactly balanced.
-Per policy and object family the table gives the episodes, the lift success rate, the median
-and IQR of the true mean angle 0.5(phi_1 + phi_2) at the lift request [deg], the median time of
-the lift request [s] and the median object displacement before it [m]. Episodes without a lift
-request count as failures and are left out of the angle and time medians ("-": undefined; JSON
-null).
+policy, so results are identical whatever ``--workers`` and ``--backend``. Each env draws its
+object (family, size, pose, pre-grasp error) at random from the seed, so families are not exactly
+balanced. Per policy and object family the table gives the episodes, the lift success rate, the
+median and IQR of the true mean angle 0.5(phi_1 + phi_2) at the lift request [deg], the median
+time of the lift request [s] and the median object displacement before it [m]. Episodes without
+a lift request count as failures and are left out of the angle and time medians ("-":
+undefined; JSON null).
 
 Policies (``--policies``, comma-separated specs): vanilla, pgd, cfgd (the paper's reflex
 controller), close25, close10 (the scripted pinch closer, ``policies.PinchClosePolicy``, lifting
@@ -26,6 +26,10 @@ or a model name of ``policies.learned``. After the table, the episodes' outcomes
 
     reflex-benchmark                                   # vanilla, pgd, cfgd; Grasp-v0
     reflex-benchmark --workers 2 --json results/benchmark.json --plots docs/figures
+    reflex-benchmark --backend ray --ray-address auto --workers 64 \\
+        --json results/sweep.json                      # on a Ray cluster (docs/scaling.md)
+    reflex-benchmark --backend ray --ray-address auto --workers 64 \\
+        --resume results/sweep.jsonl --json results/sweep.json   # continue after a stop
     reflex-benchmark --policies cfgd,ppo:models/ppo.zip \\
         --envs ReflexEnvs/GraspTorus-v0,ReflexEnvs/GraspSuperquadric-v0 --episodes 10
 """
@@ -41,6 +45,7 @@ from pathlib import Path
 import reflex_envs
 from reflex_envs.benchmarking import (
     EpisodeRecord,
+    Interrupted,
     PolicySpecError,
     benchmark_jobs,
     episode_env_kwargs,
@@ -51,6 +56,7 @@ from reflex_envs.benchmarking import (
     summarize,
     valid_specs,
 )
+from reflex_envs.benchmarking.backends import BACKENDS, make_backend
 from reflex_envs.cli import check_env_ids, check_extra, check_output, docstring_parser
 from reflex_envs.extras import MissingExtraError
 from reflex_envs.registration import grasp_env_ids
@@ -74,7 +80,24 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--episodes", type=int, default=45, help="episodes (seeds) per env")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
-    parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    parser.add_argument(
+        "--workers", type=int, default=1,
+        help="cells run at a time (capped at the CPUs of the machine or the Ray cluster)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--backend", default="local", choices=BACKENDS,
+        help="local: this process or a process pool; ray: one Ray task per cell",
+    )  # fmt: skip
+    parser.add_argument(
+        "--ray-address", metavar="ADDR",
+        help="Ray instance to join: HOST:PORT, or auto (the running cluster of this node); "
+        "unset: the one RAY_ADDRESS names, else a new local one for the run",
+    )  # fmt: skip
+    parser.add_argument(
+        "--resume", type=Path, metavar="PATH",
+        help="results file (JSON lines) to continue: its cells are skipped, new ones appended; "
+        "unset: JSON.jsonl beside --json, written afresh",
+    )  # fmt: skip
     parser.add_argument(
         "--tactile-noise", default="paper", choices=sorted(PRESETS), help="sensor noise preset"
     )
@@ -97,7 +120,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if args.plots and args.trace_episodes < 1:
         parser.error("--plots needs --trace-episodes of at least 1 (Fig. 12)")
     check_env_ids(parser, "--envs", args.envs, grasp_env_ids())
+    if args.ray_address and args.backend != "ray":
+        parser.error("--ray-address needs --backend ray")
+    if args.backend == "ray":
+        check_extra(parser, "ray", "ray", purpose="--backend ray")
     check_output(parser, "--json", args.json)
+    check_output(parser, "--resume", args.resume)
     check_output(parser, "--plots", args.plots, directory=True)
     if args.plots:
         check_extra(parser, "plots", "matplotlib", "imageio", purpose="--plots")
@@ -139,17 +167,26 @@ def main(argv: list[str] | None = None) -> int:
     try:
         jobs = benchmark_jobs(args.policies, args.envs, args.episodes, args.seed, env_kwargs,
                               args.trace_episodes, args.balance_sizes)  # fmt: skip
+        backend = make_backend(args.backend, args.ray_address)
     except (PolicySpecError, MissingExtraError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    results = args.resume or (args.json.with_suffix(".jsonl") if args.json else None)
     start = time.perf_counter()
-    records = run_jobs(jobs, args.workers, progress=True)
+    try:
+        records = run_jobs(jobs, args.workers, progress=True, backend=backend, results=results,
+                           resume=args.resume is not None)  # fmt: skip
+    except Interrupted as stop:
+        kept = f"kept in {results}; continue with --resume {results}" if results else (
+            "not kept (--json or --resume keep finished cells)")  # fmt: skip
+        print(f"\ninterrupted: {stop.done} of {stop.total} episodes done, {kept}", file=sys.stderr)
+        return 130
     wall = time.perf_counter() - start
     print(format_table(summarize(records, by_family=True)))
     print("\nHow the episodes ended (held / dropped: the lift test ran)\n")
     print(format_outcomes(records))
-    print(f"\n{len(records)} episodes in {wall:.0f} s ({args.workers} worker(s)); angle and time "
-          "medians over episodes with a lift request; '-': undefined")  # fmt: skip
+    print(f"\n{len(records)} episodes in {wall:.1f} s ({args.backend}, {args.workers} worker(s)); "
+          "angle and time medians over episodes with a lift request; '-': undefined")  # fmt: skip
     if args.json:
         settings = {
             "policies": args.policies, "envs": args.envs, "episodes": args.episodes,
@@ -159,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         document = results_json(records, settings)
         args.json.write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
-        print(f"results in {args.json}")
+        print(f"results in {args.json}, cells in {results}")
     if args.plots:
         write_plots(records, args, env_kwargs)
     return 0
