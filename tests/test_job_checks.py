@@ -33,6 +33,7 @@ EXTRA_DISTRIBUTIONS = {
     "matplotlib": "matplotlib",
     "imageio": "imageio",
     "stable_baselines3": "stable-baselines3",
+    "ray": "ray",
 }
 """Import name -> distribution name, for the modules the jobs check."""
 
