@@ -131,6 +131,10 @@ class RayBackend:
 
     def __init__(self, address: str | None = None) -> None:
         self.address = address
+        if address is None and "RAY_ADDRESS" not in os.environ:
+            # The run's own instance stays on 127.0.0.1: Ray's single-machine mode, read when
+            # ray is first imported (a process that imported ray already keeps its mode).
+            os.environ.setdefault(RAY_SINGLE_MACHINE, "0")
         self._ray = import_ray()
 
     def run(self, cells: Sequence[Cell], workers: int) -> Iterator[Finished]:
@@ -183,6 +187,10 @@ def _finished_tasks(ray: Any, in_flight: dict[Any, int]) -> Iterator[Finished]:
         except ray.exceptions.RayError:  # a failed cell: nothing to keep
             continue
         yield i, records
+
+
+RAY_SINGLE_MACHINE = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+"""Set to "0" before ray is imported, every port of a local instance binds 127.0.0.1."""
 
 
 def import_ray() -> Any:
