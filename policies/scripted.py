@@ -15,7 +15,12 @@ from typing import Any
 
 import numpy as np
 
+from reflex_envs.envs.grasp_interface import grasp_observation_space
+from reflex_envs.envs.validation import ObservationCheck
 from reflex_envs.envs.wrappers import AutoLiftMap, FingertipVelocityMap
+
+OBSERVATION_KEYS = ("qpos", "fingertip_pos", "tactile_prob", "contact_point", "contact_normal")
+"""The observation entries the policy reads."""
 
 
 class PinchClosePolicy:
@@ -28,6 +33,8 @@ class PinchClosePolicy:
         self.velocity_map = FingertipVelocityMap(speed=speed, frame="pinch")
         self.lift_map = AutoLiftMap(max_angle_deg=lift_angle_deg)
         self._close = np.array([1.0, 0.0, 0.0, 1.0, 0.0, 0.0], dtype=np.float32)
+        space = grasp_observation_space(self.velocity_map.controller.robot)
+        self._check = ObservationCheck(space, OBSERVATION_KEYS, owner="PinchClosePolicy")
 
     def reset(self) -> None:
         """Stateless: nothing to reset."""
@@ -39,6 +46,13 @@ class PinchClosePolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """The Grasp env's (16,) joint-velocity action for one raw observation."""
-        action = self.lift_map(observation, self._close)
-        return self.velocity_map(observation, action), state
+        """The Grasp env's (16,) joint-velocity action for one raw observation, or (n, 16) for a
+        batch (leading axis). The entries it reads are checked first, as by
+        :class:`~policies.ReflexPolicy` (a clear ValueError or TypeError naming the entry)."""
+        obs, batch = self._check(observation)
+        if batch is None:
+            return self._act(obs), state
+        return np.stack([self._act({k: v[i] for k, v in obs.items()}) for i in range(batch)]), state
+
+    def _act(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
+        return self.velocity_map(observation, self.lift_map(observation, self._close))

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from reflex_envs.envs.validation import ObservationCheck
 from reflex_envs.envs.wrappers import ActionMap, WrapperSpec, action_maps
 from reflex_envs.extras import MissingExtraError, install_hint
 
@@ -96,6 +97,7 @@ class LearnedPolicy:
         self.maps = maps
         self.normalizer = normalizer
         self.info = dict(info or {})
+        self._check = ObservationCheck(model.observation_space, owner="LearnedPolicy")
 
     def reset(self) -> None:
         """No state between steps (the model is feed-forward, the maps are stateless)."""
@@ -107,10 +109,12 @@ class LearnedPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """The raw env's action for one raw observation, or a batch (leading axis) of them."""
-        space = self.model.observation_space
-        key = next(iter(space.spaces))
-        batched = np.ndim(observation[key]) > len(space[key].shape)
+        """The raw env's action for one raw observation, or a batch (leading axis) of them.
+
+        Every entry of the model's observation space is checked first, as by the reflex policy
+        (a clear ValueError or TypeError naming the entry).
+        """
+        batched = self._check(observation)[1] is not None
         model_obs = self.normalizer(observation) if self.normalizer else observation
         action, state = self.model.predict(model_obs, state, episode_start, deterministic)
         if not self.maps:

@@ -157,14 +157,16 @@ def test_clips_out_of_range_actions_without_touching_the_input() -> None:
         (np.array([[0, 0, np.inf], [0, 0, 0]]), r"NaN or inf at index \(0, 2\)"),
         (np.zeros(6), r"shape \(2, 3\), got \(6,\)"),
         (np.zeros((3, 3)), r"shape \(2, 3\)"),
-        ("left", "numeric array"),
+        ("left", "real numeric array"),
+        (np.ones((2, 3), bool), "bool entries"),
+        ([[10**400, 0, 0], [0, 0, 0]], "beyond float64's range"),
     ],
 )
 def test_bad_actions_raise_clear_errors_and_leave_the_state_alone(action, message) -> None:
     env = gym.make(ENV_ID).unwrapped
     env.reset(seed=0)
     before = env._points.copy()
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises((TypeError, ValueError), match=message):
         env.step(action)
     np.testing.assert_array_equal(env._points, before)
     env.step(np.zeros((2, 3), np.float32))  # still usable

@@ -260,7 +260,7 @@ def test_the_measured_angle_at_lift_is_below_the_threshold() -> None:
 def test_bad_method_and_params_raise_clear_errors() -> None:
     with pytest.raises(ValueError, match="cfgd, pgd, vanilla"):
         ReflexPolicy("gradient")
-    with pytest.raises(ValueError, match="ReflexParams"):
+    with pytest.raises(TypeError, match="ReflexParams"):
         ReflexPolicy("cfgd", params={"closing_speed": 0.1})  # type: ignore[arg-type]
     bad = [
         {"closing_speed": -0.1},
@@ -268,14 +268,15 @@ def test_bad_method_and_params_raise_clear_errors() -> None:
         {"lift_angle": float("nan")},
         {"horizon": float("inf")},
         {"contact_steps": 0},
-        {"loss_steps": 2.5},
         {"contact_prob": 1.0},
         {"valid_angle": -0.1},
         {"squeeze_force": -1.0},
-        {"rolling": "yes"},
     ]
     for kwargs in bad:
         with pytest.raises(ValueError, match=next(iter(kwargs))):
+            ReflexParams(**kwargs)
+    for kwargs in ({"loss_steps": 2.5}, {"rolling": "yes"}, {"lift_steps": True}):
+        with pytest.raises(TypeError, match=next(iter(kwargs))):
             ReflexParams(**kwargs)
     assert ReflexParams(adjust_timeout=math.inf).adjust_timeout == math.inf
 

@@ -369,8 +369,6 @@ def test_make_tactile_noise() -> None:
         lambda: SampleHold(-100.0),
         lambda: SampleHold(math.nan),
         lambda: Latency(-1),
-        lambda: Latency(1.5),  # type: ignore[arg-type]
-        lambda: Latency(True),
         lambda: Latency(1, rate_hz=0.0),
         lambda: MinForce(-0.1),
         lambda: LocationNoise(-0.01),
@@ -388,6 +386,20 @@ def test_make_tactile_noise() -> None:
 )
 def test_bad_parameters_raise_value_error(make: Callable[[], object]) -> None:
     with pytest.raises(ValueError):
+        make()
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: Latency(1.5),  # type: ignore[arg-type]
+        lambda: Latency(True),
+        lambda: SampleHold("200"),  # type: ignore[arg-type]
+        lambda: ForceNoise(None),  # type: ignore[arg-type]
+    ],
+)
+def test_non_numbers_raise_type_error(make: Callable[[], object]) -> None:
+    with pytest.raises(TypeError, match="must be"):
         make()
 
 

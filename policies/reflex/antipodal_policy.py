@@ -5,10 +5,21 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 
 from policies.reflex.fields import cfgd_velocity, pgd_velocity
+from reflex_envs.checks import check_choice, check_positive
+from reflex_envs.envs.validation import ObservationCheck
 
 _FIELDS = {"pgd": pgd_velocity, "cfgd": cfgd_velocity}
+
+_OBSERVATION = spaces.Dict(
+    {
+        k: spaces.Box(-np.inf, np.inf, (2, 3), np.float32)
+        for k in ("contact_point", "contact_normal")
+    }
+)
+"""The Antipodal-v0 entries the policy reads (contact points and normals, world frame)."""
 
 
 class AntipodalPolicy:
@@ -25,13 +36,10 @@ class AntipodalPolicy:
     """
 
     def __init__(self, method: str = "cfgd", speed: float = 0.05) -> None:
-        if method not in _FIELDS:
-            raise ValueError(f"unknown method {method!r}; valid: {', '.join(_FIELDS)}")
-        if not (np.isfinite(speed) and speed > 0):
-            raise ValueError(f"speed must be positive, got {speed!r}")
-        self.method = method
-        self.speed = float(speed)
+        self.method = check_choice("method", method, tuple(_FIELDS))
+        self.speed = check_positive("speed", speed)
         self._field = _FIELDS[method]
+        self._check = ObservationCheck(_OBSERVATION, owner="AntipodalPolicy")
 
     def reset(self) -> None:
         """No internal state between steps; present for the policy interface."""
@@ -42,7 +50,7 @@ class AntipodalPolicy:
         return self._field(points, normals, self.speed)
 
     def _act(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
-        v = self.field(points.astype(float), normals.astype(float))
+        v = self.field(points, normals)
         peak = np.abs(v).max()
         return (v / peak if peak > 1.0 else v).astype(np.float32)
 
@@ -53,9 +61,11 @@ class AntipodalPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Action for one observation, or a batch (leading axis) as from a VecEnv."""
-        points = np.asarray(observation["contact_point"])
-        normals = np.asarray(observation["contact_normal"])
-        if points.ndim == 3:
+        """Action for one observation, or a batch (leading axis) as from a VecEnv. Both entries
+        are checked first: (2, 3) or (n, 2, 3) with n >= 1, numeric, finite (else a ValueError
+        or TypeError naming the entry)."""
+        obs, batch = self._check(observation)
+        points, normals = obs["contact_point"], obs["contact_normal"]
+        if batch is not None:
             return np.stack([self._act(p, n) for p, n in zip(points, normals, strict=True)]), state
         return self._act(points, normals), state

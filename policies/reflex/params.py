@@ -5,24 +5,37 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from reflex_envs.checks import check_int, check_number
 from reflex_envs.envs.grasp_interface import CONTACT_THRESHOLD
 
 _COUNTS = ("contact_steps", "loss_steps", "lift_steps")
-_POSITIVE = (
-    "closing_speed",
-    "reclosing_speed",
-    "adjust_speed",
-    "adjust_speed_max",
-    "squeeze_speed_max",
-    "rotation_speed",
-    "horizon",
-    "min_distance",
-    "damping",
-    "lift_angle",
-    "adjust_timeout",
-    "control_period",
-)
-_NON_NEGATIVE = ("squeeze_force", "squeeze_gain", "rolling", "rolling_weight")
+"""Integer fields, each in [1, MAX_COUNT]."""
+MAX_COUNT = 1000
+"""Largest debouncing count [samples] (5 s at 200 Hz)."""
+_POSITIVE = {"low": 0.0, "low_open": True}
+_BOUNDS: dict[str, dict[str, float | bool]] = {
+    **dict.fromkeys(
+        (
+            "closing_speed",
+            "reclosing_speed",
+            "adjust_speed",
+            "adjust_speed_max",
+            "squeeze_speed_max",
+            "rotation_speed",
+            "horizon",
+            "min_distance",
+            "damping",
+            "control_period",
+        ),
+        _POSITIVE,
+    ),
+    **dict.fromkeys(("squeeze_force", "squeeze_gain", "rolling", "rolling_weight"), {"low": 0.0}),
+    "valid_angle": {"low": 0.0, "high": math.pi, "high_open": True},
+    "lift_angle": {**_POSITIVE, "high": math.pi, "high_open": True},
+    "contact_prob": {**_POSITIVE, "high": 1.0, "high_open": True},
+    "adjust_timeout": {**_POSITIVE, "allow_inf": True},
+}
+"""Allowed range of each number field (SI units); fields not listed must be finite."""
 
 
 @dataclass(frozen=True)
@@ -56,6 +69,9 @@ class ReflexParams:
       after ``loss_steps`` consecutive missing ones; the lift criterion must hold for
       ``lift_steps`` consecutive samples; ``adjust_timeout`` requests the lift of a stalled
       adjustment (the paper does not say when it gives up; its Fig. 9 shows PGD lifting).
+
+    Every field is checked on construction: a TypeError for a non-number (or a non-integer
+    count), a ValueError outside its range (``_BOUNDS``; counts in [1, :data:`MAX_COUNT`]).
     """
 
     closing_speed: float = 0.08
@@ -118,27 +134,8 @@ class ReflexParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
+            name, value = f"ReflexParams.{f.name}", getattr(self, f.name)
             if f.name in _COUNTS:
-                if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                    raise ValueError(
-                        f"ReflexParams.{f.name} must be an integer >= 1, got {value!r}"
-                    )
-            elif isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"ReflexParams.{f.name} must be a number, got {value!r}")
-            elif not (math.isfinite(value) or (f.name == "adjust_timeout" and value > 0)):
-                raise ValueError(f"ReflexParams.{f.name} must be finite, got {value!r}")
-        for name in _POSITIVE:
-            if not getattr(self, name) > 0.0:
-                raise ValueError(f"ReflexParams.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in _NON_NEGATIVE:
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"ReflexParams.{name} must be >= 0, got {getattr(self, name)!r}")
-        if not 0.0 <= self.valid_angle < math.pi:
-            raise ValueError(f"ReflexParams.valid_angle must be in [0, pi), got {self.valid_angle}")
-        if not self.lift_angle < math.pi:
-            raise ValueError(f"ReflexParams.lift_angle must be < pi, got {self.lift_angle}")
-        if not 0.0 < self.contact_prob < 1.0:
-            raise ValueError(
-                f"ReflexParams.contact_prob must be in (0, 1), got {self.contact_prob}"
-            )
+                check_int(name, value, low=1, high=MAX_COUNT)
+            else:
+                check_number(name, value, **_BOUNDS.get(f.name, {}))

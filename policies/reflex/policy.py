@@ -27,7 +27,8 @@ from policies.reflex.fields import (
 from policies.reflex.modes import Mode, ModeDecision, ReflexModes
 from policies.reflex.params import ReflexParams
 from reflex_envs.control import FingertipController
-from reflex_envs.envs.grasp_interface import encode_action
+from reflex_envs.envs.grasp_interface import encode_action, grasp_observation_space
+from reflex_envs.envs.validation import ObservationCheck
 from reflex_envs.geometry.vec3 import cross, dot, norm
 from reflex_envs.sim.scene import build_controller_model
 
@@ -213,7 +214,7 @@ class ReflexPolicy:
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
         if params is not None and not isinstance(params, ReflexParams):
-            raise ValueError(f"params must be a ReflexParams or None, got {type(params).__name__}")
+            raise TypeError(f"params must be a ReflexParams or None, got {type(params).__name__}")
         self.method = method
         self.params = params or ReflexParams()
         if controller is None:
@@ -230,6 +231,9 @@ class ReflexPolicy:
         self._reference = robot.reference_local
         self._radius = robot.fingertip_radius
         self._n_joints = len(robot.v_max)
+        self._check = ObservationCheck(
+            grasp_observation_space(robot), OBSERVATION_KEYS, owner="ReflexPolicy"
+        )
         self._modes: list[ReflexModes] = []
         self.last_decisions: list[ModeDecision | None] = []
         """Each env's mode decision of the latest call (for inspection and logging)."""
@@ -250,20 +254,25 @@ class ReflexPolicy:
 
         ``episode_start`` (bool, one per env) resets that env's mode first; ``state`` is passed
         through unchanged (the policy keeps its own); ``deterministic`` has no effect.
+
+        Every entry of :data:`OBSERVATION_KEYS` is checked first (:class:`ObservationCheck`):
+        a missing entry, a wrong shape, a batch of 0, a non-numeric, NaN or inf entry raises a
+        ValueError (TypeError for a non-numeric one) naming it, and the policy's state is left
+        as it was.
         """
-        missing = [k for k in OBSERVATION_KEYS if k not in observation]
-        if missing:
-            raise ValueError(f"observation lacks {missing}; ReflexPolicy needs {OBSERVATION_KEYS}")
-        obs = {k: np.asarray(observation[k], dtype=float) for k in OBSERVATION_KEYS}
-        batched = obs["qpos"].ndim == 2
-        if obs["qpos"].shape[-1] != self._n_joints or obs["qpos"].ndim not in (1, 2):
-            raise ValueError(f"qpos must have shape ({self._n_joints},) or (n, {self._n_joints})")
-        n = len(obs["qpos"]) if batched else 1
+        obs, batch = self._check(observation)
+        batched = batch is not None
+        n = batch if batched else 1
+        if episode_start is not None and np.size(episode_start) != n:
+            raise ValueError(
+                f"episode_start must have one entry per observation ({n}), "
+                f"got shape {np.shape(episode_start)}"
+            )
         while len(self._modes) < n:
             self._modes.append(ReflexModes(self.params, adjust=self._field is not None))
             self.last_decisions.append(None)
         if episode_start is not None:
-            for k, start in enumerate(np.asarray(episode_start, dtype=bool).reshape(-1)[:n]):
+            for k, start in enumerate(np.asarray(episode_start, dtype=bool).reshape(-1)):
                 if start:
                     self._modes[k].reset()
         if not batched:

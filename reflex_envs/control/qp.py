@@ -194,6 +194,14 @@ class ReflexQP:
         self._buffers: _Buffers | None = None
         self._assemble()
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle (and deep-copy) without piqp's solver, which cannot be pickled: the next
+        :meth:`solve` sets it up again from the buffers (piqp 0.7 keeps no warm start, so the
+        copy solves exactly as the original)."""
+        state = self.__dict__.copy()
+        state["_piqp"] = None
+        return state
+
     def build(self, q: np.ndarray) -> QPProblem:
         """The problem at joint positions q [rad] (a copy, safe to keep)."""
         self.kinematics.update(q)

@@ -9,11 +9,15 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
+from reflex_envs.checks import as_real_array, check_number, check_positive
 from reflex_envs.envs.validation import validate_action
 from reflex_envs.geometry import SURFACE_FAMILIES, Surface, grasp_angles, random_surface
 
 SHAPE_CHOICES = (*SURFACE_FAMILIES, "mixed")
 """Valid string values of the ``shape`` kwarg."""
+
+MAX_STEP_LENGTH = 0.01
+"""Largest ``step_length`` [m]: 1 cm per 5 ms step, a fingertip sliding at 2 m/s."""
 
 _MIN_SEPARATION = 0.1
 """Initial contact points are at least this fraction of the surface's bounding radius apart."""
@@ -45,8 +49,9 @@ class AntipodalEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     Action: ``Box(-1, 1, (2, 3), float32)``, the desired velocity of each contact point in the
     world frame as a fraction of ``step_length`` per step. The env keeps the tangent part
     (I - n_i n_i^T) a_i, moves the point by ``step_length`` times it and projects it back onto the
-    surface (closest point). Values outside [-1, 1] are clipped; NaN, inf or another shape raise
-    ValueError. With the default 1 mm per step, a step is 5 ms of a fingertip at 0.2 m/s.
+    surface (closest point). Values outside [-1, 1] are clipped; NaN, inf, overflow or another
+    shape raise ValueError, bool, complex, string or object entries TypeError. With the default
+    1 mm per step, a step is 5 ms of a fingertip at 0.2 m/s.
 
     Reward: the decrease of f = phi_1 + phi_2 [rad] over the step, so an episode's return is
     f(start) - f(end).
@@ -60,8 +65,9 @@ class AntipodalEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     Args:
         shape: ``"ellipsoid"``, ``"superquadric"``, ``"torus"``, ``"mixed"`` (a family drawn
             uniformly each reset), or a :class:`~reflex_envs.geometry.Surface` to use every reset.
-        step_length: displacement [m] of a contact point per step at unit tangent action.
-        tolerance_deg: success threshold on f = phi_1 + phi_2 [deg].
+        step_length: displacement [m] of a contact point per step at unit tangent action, in
+            (0, 0.01].
+        tolerance_deg: success threshold on f = phi_1 + phi_2 [deg], in (0, 360).
         render_mode: no rendering modes; must be None.
 
     ``reset(options={"contact_points": array (2, 3)})`` starts from the closest surface points to
@@ -88,18 +94,19 @@ class AntipodalEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             self._families = tuple(SURFACE_FAMILIES) if shape == "mixed" else (shape,)
             self._fixed_surface = None
             extent = max(SURFACE_FAMILIES[f].max_extent() for f in self._families)
-        else:
+        elif isinstance(shape, str):
             raise ValueError(
                 f"unknown shape {shape!r}; valid: {', '.join(SHAPE_CHOICES)} or a Surface"
             )
-        if not (np.isfinite(step_length) and step_length > 0):
-            raise ValueError(f"step_length must be a positive length [m], got {step_length!r}")
-        if not (np.isfinite(tolerance_deg) and 0 < tolerance_deg < 360):
-            raise ValueError(f"tolerance_deg must lie in (0, 360) degrees, got {tolerance_deg!r}")
+        else:
+            raise TypeError(f"shape must be a family name or a Surface, got {shape!r}")
+        self.step_length = check_positive("step_length", step_length, high=MAX_STEP_LENGTH)
+        tolerance_deg = check_number(
+            "tolerance_deg", tolerance_deg, low=0.0, high=360.0, low_open=True, high_open=True
+        )
         if render_mode is not None:
             raise ValueError(f"AntipodalEnv has no render modes, got render_mode={render_mode!r}")
         self.render_mode = render_mode
-        self.step_length = float(step_length)
         self.tolerance = float(np.deg2rad(tolerance_deg))
 
         bound = np.float32(1.01 * extent)
@@ -134,7 +141,7 @@ class AntipodalEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         if start is None:
             points = self._sample_start(rng)
         else:
-            points = np.asarray(start, dtype=float)
+            points = as_real_array("contact_points", start)
             if points.shape != (2, 3) or not np.all(np.isfinite(points)):
                 raise ValueError(f"contact_points must be a finite (2, 3) array, got {points!r}")
         self._points, self._outward = self.surface.project_with_normal(points)

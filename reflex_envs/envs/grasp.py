@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from reflex_envs.checks import check_choice, check_int, check_number
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.grasp_interface import (
@@ -24,12 +25,18 @@ from reflex_envs.envs.grasp_interface import (
 from reflex_envs.envs.grasp_observation import contacts_in_world, grasp_observation
 from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.envs.pregrasp import EpisodeSetup, sample_setup
-from reflex_envs.envs.validation import validate_action
+from reflex_envs.envs.validation import (
+    MAX_EPISODE_SECONDS,
+    MAX_FRAME_PX,
+    PREGRASP_ERROR_MAX,
+    check_families,
+    check_sizes,
+    validate_action,
+)
 from reflex_envs.geometry import grasp_angles
 from reflex_envs.rendering import check_rendering
 from reflex_envs.sensors import TactileNoise, TactileReading, TactileSensor, ideal_reading
 from reflex_envs.sim.objects import (
-    FAMILIES,
     OBJECT_BODY,
     OBJECT_JOINT,
     PAPER_FAMILIES,
@@ -96,8 +103,10 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
 
     Action: ``Box(-1, 1, (16,), float32)``. ``a[:15]`` is the joint velocity command as a fraction
     of each joint's velocity limit (MJCF); ``a[15] > 0`` asks for the lift test. Values outside
-    [-1, 1] are clipped; NaN, inf or a wrong shape raise ValueError. Joint velocities are tracked
-    at 1 kHz by PD on an integrated target with gravity compensation; one step is 5 ms.
+    [-1, 1] are clipped; NaN, inf, overflow or a wrong shape raise ValueError, bool, complex,
+    string or object entries TypeError, and a rejected action changes nothing. Joint velocities
+    are tracked at 1 kHz by PD on an integrated target with gravity compensation; one step is
+    5 ms.
 
     Lift test: once asked for, the env ignores the joint commands and runs the same script for
     every policy (squeeze, raise 10 cm, hold 1 s; :class:`LiftTest`), then terminates.
@@ -124,13 +133,18 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     Args:
         objects: families to draw from: "box", "cylinder", "ellipsoid" (the paper's, five sizes
             each), "superquadric", "torus" (procedural).
-        sizes: indices (0-4, smallest first) of the paper sizes to draw from; None for all.
+        sizes: distinct integer indices (0-4, smallest first) of the paper sizes to draw from;
+            None for all. They apply to box, cylinder and ellipsoid; an error if ``objects``
+            holds none of these.
         tactile_noise: "none", "paper", "harsh", or a :class:`~reflex_envs.sensors.TactileNoise`.
-        pregrasp_error: scale of the pre-grasp error (0 = perfect pre-grasp).
-        max_episode_seconds: time limit [s].
+        pregrasp_error: scale of the pre-grasp error, in [0, 3] (0 = perfect pre-grasp).
+        max_episode_seconds: time limit [s], in (0, 3600].
         render_mode: None, "rgb_array" or "human".
-        width, height: rgb_array frame size [px].
+        width, height: rgb_array frame size [px], integers in [1, 4096].
         config: task constants (:class:`GraspTaskConfig`).
+
+    Every argument is checked here: a TypeError (wrong kind) or ValueError (not allowed) names
+    it, its value and what is allowed.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
@@ -151,30 +165,23 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             self, objects, sizes, tactile_noise, pregrasp_error, max_episode_seconds,
             render_mode, width, height, config,
         )  # fmt: skip
-        families = (objects,) if isinstance(objects, str) else tuple(objects)
-        unknown = [f for f in families if f not in FAMILIES]
-        if not families or unknown:
-            raise ValueError(f"unknown object families {unknown}; valid: {', '.join(FAMILIES)}")
-        if sizes is not None:
-            sizes = tuple(int(s) for s in sizes)
-            if not sizes or any(not 0 <= s < 5 for s in sizes):
-                raise ValueError(f"sizes must be indices in 0..4, got {sizes}")
-        if not (np.isfinite(pregrasp_error) and pregrasp_error >= 0):
-            raise ValueError(f"pregrasp_error must be >= 0, got {pregrasp_error!r}")
-        if not (np.isfinite(max_episode_seconds) and max_episode_seconds > 0):
-            raise ValueError(f"max_episode_seconds must be > 0, got {max_episode_seconds!r}")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
+        self.families = check_families(objects)
+        self.sizes = check_sizes(sizes, self.families)
+        self.pregrasp_error = check_number(
+            "pregrasp_error", pregrasp_error, low=0.0, high=PREGRASP_ERROR_MAX
+        )
+        self.max_episode_seconds = check_number(
+            "max_episode_seconds", max_episode_seconds, low=0.0, low_open=True,
+            high=MAX_EPISODE_SECONDS,
+        )  # fmt: skip
+        self.render_mode = check_choice(
+            "render_mode", render_mode, (None, *self.metadata["render_modes"])
+        )
         check_rendering(render_mode)
-        self.families = families
-        self.sizes = sizes
-        self.pregrasp_error = float(pregrasp_error)
-        self.max_episode_seconds = float(max_episode_seconds)
-        self.render_mode = render_mode
-        self.width, self.height = int(width), int(height)
+        self.width = check_int("width", width, low=1, high=MAX_FRAME_PX)
+        self.height = check_int("height", height, low=1, high=MAX_FRAME_PX)
+        if config is not None and not isinstance(config, GraspTaskConfig):
+            raise TypeError(f"config must be a GraspTaskConfig or None, got {config!r}")
         self.config = config or GraspTaskConfig()
         self.controller = FingertipController(build_controller_model())
         self.robot: RobotInfo = self.controller.robot
@@ -391,6 +398,9 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         if self._renderer is None or self._renderer.model is not self.model:
             if self._renderer is not None:
                 self._renderer.close()
+            buffer = self.model.vis.global_  # the offscreen buffer, sized to the request
+            buffer.offwidth = max(buffer.offwidth, self.width)
+            buffer.offheight = max(buffer.offheight, self.height)
             self._renderer = mujoco.Renderer(self.model, self.height, self.width)
         camera = mujoco.MjvCamera()
         camera.lookat[:] = self.setup.position

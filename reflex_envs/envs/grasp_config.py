@@ -2,7 +2,43 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
+
+from reflex_envs.checks import check_int, check_number, check_sequence
+
+MAX_PHASE_SECONDS = 60.0
+"""Longest lift-test phase (squeeze, raise, hold) a config accepts [s], so every lift ends."""
+
+_INTEGERS: dict[str, tuple[int, int]] = {
+    "substeps": (1, 100),
+    "reach_max_steps": (1, 10_000),
+    "settle_steps": (0, 10_000),
+}
+"""Allowed range of each integer field (substeps: 10 Hz to 1 kHz control)."""
+
+_NUMBERS: dict[str, dict[str, float | bool]] = {
+    "object_xy_jitter": {"low": 0.0, "high": 0.1},
+    "box_yaw_max": {"low": 0.0, "high": math.pi},
+    "cylinder_offset_max": {"low": 0.0, "high": 2.0},
+    "ellipsoid_offset_max": {"low": 0.0, "high": 2.0},
+    "other_yaw_max": {"low": 0.0, "high": math.pi},
+    "other_offset_max": {"low": 0.0, "high": 2.0},
+    "finger_opening": {"low": -math.pi / 2, "high": math.pi / 2},
+    "reach_tolerance": {"low": 0.0, "low_open": True, "high": 0.1},
+    "reach_step": {"low": 0.0, "low_open": True, "high": 0.05},
+    "palm_clearance": {"low": 0.0, "high": 0.5},
+    "lift_angle_window": {"low": 0.0, "high": 1.0},
+    "squeeze_speed": {"low": 0.0, "high": 1.0},
+    "squeeze_time": {"low": 0.0, "low_open": True, "high": MAX_PHASE_SECONDS},
+    "raise_height": {"low": 0.0, "low_open": True, "high": 0.5},
+    "raise_time": {"low": 0.0, "low_open": True, "high": MAX_PHASE_SECONDS},
+    "hold_time": {"low": 0.0, "low_open": True, "high": MAX_PHASE_SECONDS},
+    "success_height": {"low": 0.0, "high": 0.5},
+    "success_between_tips": {"low": 0.0, "low_open": True, "high": 1.0},
+    "knocked_distance": {"low": 0.0, "low_open": True, "high": 3.0},
+}
+"""Allowed range of each number field (SI units); fields not listed must be finite."""
 
 
 @dataclass(frozen=True)
@@ -10,7 +46,10 @@ class GraspTaskConfig:
     """Timing, pre-grasp, lift-test, termination and reward constants of the Grasp envs.
 
     Units: s, m, rad, m/s. Frames: world (z up, table surface at z = 0, the pinch axis of the
-    pre-grasp along world y, the approach along -z).
+    pre-grasp along world y, the approach along -z). Every field is checked on construction
+    (TypeError for a non-number, ValueError outside its range; ranges in ``_INTEGERS`` and
+    ``_NUMBERS``): every time is finite and > 0, each lift phase at most
+    :data:`MAX_PHASE_SECONDS`, so no episode can run forever.
     """
 
     # Timing.
@@ -73,3 +112,18 @@ class GraspTaskConfig:
     """At the end of a successful lift test."""
     reward_knocked: float = -5.0
     """When the object is knocked away."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            name, value = f"GraspTaskConfig.{f.name}", getattr(self, f.name)
+            if f.name in _INTEGERS:
+                low, high = _INTEGERS[f.name]
+                check_int(name, value, low=low, high=high)
+            elif f.name == "object_xy":
+                xy = check_sequence(name, value)
+                if len(xy) != 2:
+                    raise ValueError(f"{name} must be two numbers (x, y) [m], got {value!r}")
+                for i, v in enumerate(xy):
+                    check_number(f"{name}[{i}]", v, low=-1.0, high=1.0)
+            elif f.type in ("float", float):
+                check_number(name, value, **_NUMBERS.get(f.name, {}))

@@ -19,6 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from reflex_envs.geometry import grasp_angles
+from reflex_envs.sensors.reading import FORCE_RANGE
 from reflex_envs.sim.robot import JOINTS, RobotInfo
 
 N_JOINTS = len(JOINTS)
@@ -29,8 +30,6 @@ CONTACT_THRESHOLD = 0.5
 """A fingertip senses (or, for the ideal reading, truly has) contact when its contact
 probability exceeds this [-]."""
 
-FORCE_RANGE = 30.0
-"""Observation bound of each tactile force component [N] (the sensor's normal range)."""
 SPEED_BOUND = 100.0
 """Observation bound of joint velocities [rad/s]; faster is treated as a physics blow-up."""
 JOINT_MARGIN = 0.2

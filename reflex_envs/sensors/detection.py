@@ -6,10 +6,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reflex_envs.sensors._checks import check_non_negative, check_positive, check_probability
-from reflex_envs.sensors.reading import N_FINGERTIPS, TactileReading
+from reflex_envs.checks import check_non_negative, check_positive, check_probability
+from reflex_envs.sensors.reading import FORCE_RANGE, N_FINGERTIPS, TactileReading
 from reflex_envs.sensors.sensing_area import PHI_RANGE_RAD, THETA_RANGE_RAD, point_from_angles
 from reflex_envs.sensors.stage import Stage
+
+MAX_LOGIT_STD = 10.0
+"""Largest logit noise of :class:`ContactProbability` [-] (at 10 the reported probability is
+already close to a coin flip whatever the force)."""
 
 
 def _without_rows(reading: TactileReading, lost: np.ndarray) -> TactileReading:
@@ -36,7 +40,7 @@ class MinForce:
     newtons: float
 
     def __post_init__(self) -> None:
-        check_non_negative("MinForce.newtons", self.newtons)
+        check_non_negative("MinForce.newtons", self.newtons, high=FORCE_RANGE)
 
     def build(self, radius: float) -> Stage:
         return _MinForceStage(self.newtons)
@@ -70,9 +74,11 @@ class ContactProbability:
     logit_std: float = 0.0
 
     def __post_init__(self) -> None:
-        check_non_negative("ContactProbability.force_50_newton", self.force_50_newton)
-        check_positive("ContactProbability.width_newton", self.width_newton)
-        check_non_negative("ContactProbability.logit_std", self.logit_std)
+        check_non_negative(
+            "ContactProbability.force_50_newton", self.force_50_newton, high=FORCE_RANGE
+        )
+        check_positive("ContactProbability.width_newton", self.width_newton, high=FORCE_RANGE)
+        check_non_negative("ContactProbability.logit_std", self.logit_std, high=MAX_LOGIT_STD)
 
     def build(self, radius: float) -> Stage:
         return _ContactProbabilityStage(self)
@@ -116,7 +122,7 @@ class FalsePositive:
 
     def __post_init__(self) -> None:
         check_probability("FalsePositive.rate", self.rate)
-        check_non_negative("FalsePositive.force_newton", self.force_newton)
+        check_non_negative("FalsePositive.force_newton", self.force_newton, high=FORCE_RANGE)
 
     def build(self, radius: float) -> Stage:
         return _FalsePositiveStage(self, radius)

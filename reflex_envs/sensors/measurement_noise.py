@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from reflex_envs.sensors._checks import check_non_negative
-from reflex_envs.sensors.reading import N_FINGERTIPS, TactileReading
+from reflex_envs.checks import check_non_negative
+from reflex_envs.sensors.reading import FORCE_RANGE, N_FINGERTIPS, TactileReading
 from reflex_envs.sensors.stage import Stage
 
 
@@ -24,7 +25,7 @@ class LocationNoise:
     std_rad: float
 
     def __post_init__(self) -> None:
-        check_non_negative("LocationNoise.std_rad", self.std_rad)
+        check_non_negative("LocationNoise.std_rad", self.std_rad, high=math.pi)
 
     def build(self, radius: float) -> Stage:
         return _LocationNoiseStage(self.std_rad)
@@ -68,7 +69,7 @@ class ForceNoise:
     std_newton: float
 
     def __post_init__(self) -> None:
-        check_non_negative("ForceNoise.std_newton", self.std_newton)
+        check_non_negative("ForceNoise.std_newton", self.std_newton, high=FORCE_RANGE)
 
     def build(self, radius: float) -> Stage:
         return _ForceNoiseStage(self.std_newton)

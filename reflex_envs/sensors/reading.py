@@ -9,6 +9,10 @@ import numpy as np
 
 N_FINGERTIPS = 2
 
+FORCE_RANGE = 30.0
+"""Range of each measured force component [N] (the sensor's normal range): observations are
+clipped to it, and no force parameter of the noise model may exceed it."""
+
 
 @dataclass
 class TactileReading:

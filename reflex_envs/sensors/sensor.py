@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from reflex_envs.sensors._checks import check_positive
+from reflex_envs.checks import check_positive
 from reflex_envs.sensors.noise import TactileNoise, make_tactile_noise
 from reflex_envs.sensors.reading import TactileReading
 

@@ -8,15 +8,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reflex_envs.sensors._checks import check_count, check_positive
+from reflex_envs.checks import check_int, check_number
 from reflex_envs.sensors.reading import TactileReading
 from reflex_envs.sensors.stage import Stage
 
 SENSOR_RATE_HZ = 200.0
 """Sample rate of the paper's fingertip sensor [Hz]."""
+MIN_RATE_HZ = 1.0
+"""Slowest sensor rate a stage accepts [Hz]."""
+MAX_RATE_HZ = 1000.0
+"""Fastest sensor rate a stage accepts [Hz]: the simulation's physics rate (1 ms timestep), the
+finest time step a reading can change on."""
+MAX_LATENCY_S = 1.0
+"""Longest latency a :class:`Latency` accepts [s]."""
 
 _TICK_TOLERANCE = 1e-6
 """Slack [sample periods] so that a time a rounding error short of a sample tick counts as it."""
+
+
+def _check_rate(name: str, rate_hz: float) -> None:
+    check_number(name, rate_hz, low=MIN_RATE_HZ, high=MAX_RATE_HZ)
 
 
 def sample_index(t: float, rate_hz: float) -> int:
@@ -47,13 +58,14 @@ class SampleHold:
 
     A new sample is taken at the first call in each sample period [k/rate, (k+1)/rate), so
     100 Hz called every 5 ms changes its output every other call. A rate above the call rate
-    passes every reading through.
+    passes every reading through. ``rate_hz`` lies in [:data:`MIN_RATE_HZ`,
+    :data:`MAX_RATE_HZ`] = [1, 1000] Hz.
     """
 
     rate_hz: float = SENSOR_RATE_HZ
 
     def __post_init__(self) -> None:
-        check_positive("SampleHold.rate_hz", self.rate_hz)
+        _check_rate("SampleHold.rate_hz", self.rate_hz)
 
     def build(self, radius: float) -> Stage:
         return _SampleHoldStage(self.rate_hz)
@@ -80,15 +92,17 @@ class Latency:
     Delay [s] = samples / rate_hz. Put it after a :class:`SampleHold` of the same rate (which
     :class:`~reflex_envs.sensors.noise.TactileNoise` checks): it buffers the first reading of
     each sample period and returns the one ``samples`` periods older, or "no contact" until
-    that much history exists.
+    that much history exists. ``rate_hz`` lies in [1, 1000] Hz and the delay is at most
+    :data:`MAX_LATENCY_S` (1 s).
     """
 
     samples: int
     rate_hz: float = SENSOR_RATE_HZ
 
     def __post_init__(self) -> None:
-        check_count("Latency.samples", self.samples)
-        check_positive("Latency.rate_hz", self.rate_hz)
+        _check_rate("Latency.rate_hz", self.rate_hz)
+        most = math.floor(MAX_LATENCY_S * self.rate_hz)
+        check_int("Latency.samples", self.samples, low=0, high=most)
 
     @property
     def seconds(self) -> float:
