@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pickle
-import time
 from pathlib import Path
 
 import mujoco
@@ -257,14 +256,3 @@ def test_add_object_on_fresh_specs_does_not_leak() -> None:
     add_many(1000)
     # Keeping the 1000 specs alive would add about 50 MB.
     assert _rss_bytes() - before < 10e6
-
-
-def test_scene_compile_time_is_reported() -> None:
-    """Prints the median time of one scene build and compile per family (no timing assert)."""
-    for obj in (PAPER_OBJECTS[0], PAPER_OBJECTS[5], PAPER_OBJECTS[10], *RANDOM_OBJECTS[::3]):
-        times = []
-        for _ in range(5):
-            start = time.perf_counter()
-            _scene(obj)
-            times.append(time.perf_counter() - start)
-        print(f"{obj.family}: scene build + compile {1e3 * np.median(times):.1f} ms")

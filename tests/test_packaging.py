@@ -22,13 +22,44 @@ from reflex_envs.registration import ENV_SPECS
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_every_registered_id_makes_an_env() -> None:
-    """Every id builds; every simulated one also resets (the hardware one needs a server,
-    which tests/test_hardware_env.py starts)."""
-    for env_id in ENV_SPECS:
+GRASP_KEYS = {
+    "qpos": (15,),
+    "qvel": (15,),
+    "fingertip_pos": (2, 3),
+    "fingertip_quat": (2, 4),
+    "tactile_prob": (2,),
+    "tactile_point": (2, 3),
+    "tactile_force": (2, 3),
+    "contact_point": (2, 3),
+    "contact_normal": (2, 3),
+}
+ANTIPODAL_KEYS = {"contact_point": (2, 3), "contact_normal": (2, 3), "grasp_angle": (2,)}
+
+
+def test_every_registered_id_makes_the_documented_env() -> None:
+    """Every id builds the documented spaces with its registered kwargs; every simulated one
+    resets into its observation space and draws only its own object families (the hardware
+    one needs a server, which tests/test_hardware_env.py starts; its spaces are Grasp-v0's)."""
+    grasp = gym.make("ReflexEnvs/Grasp-v0")
+    for env_id, spec in ENV_SPECS.items():
         env = gym.make(env_id)
-        if "Hardware" not in env_id:
-            env.reset(seed=0)
+        assert env.spec.id == env_id
+        antipodal = env_id == "ReflexEnvs/Antipodal-v0"
+        keys = ANTIPODAL_KEYS if antipodal else GRASP_KEYS
+        assert {k: s.shape for k, s in env.observation_space.spaces.items()} == keys, env_id
+        assert env.action_space.shape == ((2, 3) if antipodal else (16,)), env_id
+        assert (env.action_space.low == -1).all() and (env.action_space.high == 1).all()
+        if "Hardware" in env_id:
+            assert env.observation_space == grasp.observation_space
+        else:
+            obs, _ = env.reset(seed=0)
+            assert env.observation_space.contains(obs), env_id
+        if "objects" in spec["kwargs"]:
+            families = spec["kwargs"]["objects"]
+            assert env.unwrapped.families == families
+            for seed in range(2):
+                env.reset(seed=seed)
+                assert env.unwrapped.setup.obj.family in families
         env.close()
 
 

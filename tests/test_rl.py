@@ -34,6 +34,7 @@ from reflex_envs.envs.wrappers import (
     pinch_frames,
     wrap,
 )
+from reflex_envs.evaluation import run_episode
 from reflex_envs.registration import ENV_SPECS
 from reflex_envs.training import cli
 from reflex_envs.training.run import train
@@ -286,7 +287,13 @@ def test_tiny_training_run_saves_a_model_that_reloads(
     assert run["eval_curve"] and {"timesteps", "success_rate", "mean_return"} <= set(
         run["eval_curve"][0]
     )
-    assert 0.0 <= run["final"]["learned"]["success_rate"] <= 1.0
+    # The final evaluation is the saved model's own: rerun on its seeds, it gives its figures.
+    final = run["final"]["learned"]
+    seeds = range(final["first_seed"], final["first_seed"] + final["episodes"])
+    saved = learned.load_file(tmp_path / "model.zip")
+    episodes = [run_episode(gym.make(env_id, **run["env_kwargs"]), saved, s) for s in seeds]
+    assert final["success_rate"] == np.mean([e.is_success for e in episodes])
+    assert final["mean_return"] == pytest.approx(np.mean([e.episode_return for e in episodes]))
     assert (tmp_path / "curve.png").stat().st_size > 5_000
     assert list((tmp_path / "checkpoints").glob("*.zip"))
 
