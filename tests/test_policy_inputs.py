@@ -179,8 +179,8 @@ def _round_trips(policy: Any) -> list[Any]:
 COPY_ATOL = {"reflex_cfgd": 1e-3, "reflex_vanilla": 1e-3, "pinch_close": None}
 """How close a copy's action stays to the original's [fraction of v_max]. piqp's persistent
 solver carries state from one update to the next, and a copy sets up a fresh one: on the reflex
-QP (damping 1e-5) both land within 2.1e-4 over 300 steps; on the pinch map's (damping 1e-6)
-they differ by up to 0.075 where the optimum is flat, so only copy-to-copy equality holds."""
+QP (damping 1e-5) both land close; on the pinch map's (damping 1e-6) the optimum can be flat
+enough for them to differ by several percent, so only copy-to-copy equality is asserted."""
 
 
 @pytest.mark.parametrize("name", list(GRASP_POLICIES))
