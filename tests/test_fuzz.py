@@ -15,8 +15,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from policies import AntipodalPolicy, PinchClosePolicy, ReflexParams, ReflexPolicy
 from reflex_envs.envs.grasp_config import MAX_PHASE_SECONDS, GraspTaskConfig
 from reflex_envs.envs.lift_test import LiftTest
+from reflex_envs.envs.wrappers import FingertipVelocityMap, SuccessBonus
 from reflex_envs.registration import ENV_SPECS
 from reflex_envs.sensors import (
     ContactProbability,
@@ -205,6 +207,14 @@ BAD_INPUTS: list[tuple[str, Callable[[], object], type[Exception], str]] = [
     ("LocationNoise(10)", lambda: LocationNoise(10.0), ValueError, "std_rad"),
     ("logit_std 1e9", lambda: ContactProbability(0.6, 0.1, 1e9), ValueError, "logit_std"),
     ("Dropout('0.1')", lambda: Dropout("0.1"), TypeError, "Dropout.p"),
+    # Policies and the learning wrappers' maps (their kwargs come from JSON files, too).
+    ("ReflexPolicy(['cfgd'])", lambda: ReflexPolicy(["cfgd"]), ValueError, "valid: cfgd, pgd"),
+    ("ReflexParams(horizon='1')", lambda: ReflexParams(horizon="1"), TypeError, "horizon"),
+    ("AntipodalPolicy speed", lambda: AntipodalPolicy(speed=None), TypeError, "speed"),
+    ("pinch speed '0.1'", lambda: PinchClosePolicy(speed="0.1"), TypeError, "speed must be a"),
+    ("pinch lift angle 180", lambda: PinchClosePolicy(lift_angle_deg=180), ValueError, "max_angle"),
+    ("frame='body'", lambda: FingertipVelocityMap(frame="body"), ValueError, "valid: world"),
+    ("SuccessBonus('1')", lambda: SuccessBonus(gym.make(ANTIPODAL), "1"), TypeError, "bonus"),
 ]
 
 

@@ -26,6 +26,7 @@ from policies.reflex.fields import (
 )
 from policies.reflex.modes import Mode, ModeDecision, ReflexModes
 from policies.reflex.params import ReflexParams
+from reflex_envs.checks import check_choice
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_interface import encode_action, grasp_observation_space
 from reflex_envs.envs.validation import ObservationCheck
@@ -211,8 +212,7 @@ class ReflexPolicy:
         params: ReflexParams | None = None,
         controller: FingertipController | None = None,
     ) -> None:
-        if method not in METHODS:
-            raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+        check_choice("method", method, tuple(METHODS))
         if params is not None and not isinstance(params, ReflexParams):
             raise TypeError(f"params must be a ReflexParams or None, got {type(params).__name__}")
         self.method = method

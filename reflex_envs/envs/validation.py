@@ -123,12 +123,15 @@ class ObservationCheck:
                     f"{name} is for {self._count(batch[-1])} but "
                     f"observation[{next(iter(self.shapes))!r}] for {self._count(batch[0])}"
                 )
-            if not np.isfinite(a).all():
-                where = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
-                raise ValueError(f"{name} is not finite at index {where}: {a[where]}")
             arrays[key] = a
         if batch[0] == 0:
             raise ValueError(f"{self.owner} got a batch of 0 observations")
+        if not np.isfinite(np.concatenate([a.ravel() for a in arrays.values()])).all():
+            key = next(k for k, a in arrays.items() if not np.isfinite(a).all())
+            where = tuple(int(i) for i in np.argwhere(~np.isfinite(arrays[key]))[0])
+            raise ValueError(
+                f"observation[{key!r}] is not finite at index {where}: {arrays[key][where]}"
+            )
         return arrays, batch[0]
 
     @staticmethod

@@ -30,6 +30,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from reflex_envs.checks import check_choice, check_number, check_positive
 from reflex_envs.control import SOLVED, FingertipController
 from reflex_envs.envs.grasp_interface import (
     CONTACT_THRESHOLD,
@@ -102,12 +103,8 @@ class FingertipVelocityMap:
         frame: str = "world",
         controller: FingertipController | None = None,
     ) -> None:
-        if not (np.isfinite(speed) and speed > 0):
-            raise ValueError(f"speed must be a positive speed [m/s], got {speed!r}")
-        if frame not in FRAMES:
-            raise ValueError(f"unknown frame {frame!r}; valid: {', '.join(FRAMES)}")
-        self.speed = float(speed)
-        self.frame = frame
+        self.speed = check_positive("speed", speed)
+        self.frame = check_choice("frame", frame, FRAMES)
         self.controller = controller or FingertipController(build_controller_model())
         self._v_max = self.controller.robot.v_max
         self.last_status = SOLVED
@@ -152,12 +149,10 @@ class AutoLiftMap:
     (the Grasp action, or :class:`FingertipVelocityMap`'s)."""
 
     def __init__(self, max_angle_deg: float = 10.0, min_prob: float = CONTACT_THRESHOLD) -> None:
-        if not 0 < max_angle_deg < 180:
-            raise ValueError(f"max_angle_deg must lie in (0, 180), got {max_angle_deg!r}")
-        if not 0 <= min_prob < 1:
-            raise ValueError(f"min_prob must lie in [0, 1), got {min_prob!r}")
-        self.max_angle_deg = float(max_angle_deg)
-        self.min_prob = float(min_prob)
+        self.max_angle_deg = check_number(
+            "max_angle_deg", max_angle_deg, low=0.0, high=180.0, low_open=True, high_open=True
+        )
+        self.min_prob = check_number("min_prob", min_prob, low=0.0, high=1.0, high_open=True)
 
     def space(self, inner: spaces.Box) -> spaces.Box:
         if not isinstance(inner, spaces.Box) or len(inner.shape) != 1 or inner.shape[0] < 2:
@@ -231,8 +226,8 @@ class SuccessBonus(gym.RewardWrapper):
 
     def __init__(self, env: gym.Env, bonus: float = 1.0, step_cost: float = 0.0) -> None:
         super().__init__(env)
-        self.bonus = float(bonus)
-        self.step_cost = float(step_cost)
+        self.bonus = check_number("bonus", bonus)
+        self.step_cost = check_number("step_cost", step_cost)
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
@@ -270,7 +265,7 @@ class ClosingReward(gym.Wrapper):
 
     def __init__(self, env: gym.Env, weight: float = 25.0) -> None:
         super().__init__(env)
-        self.weight = float(weight)
+        self.weight = check_number("weight", weight)
         self._gap = 0.0
 
     @staticmethod
