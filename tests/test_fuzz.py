@@ -16,21 +16,11 @@ import numpy as np
 import pytest
 
 from policies import AntipodalPolicy, PinchClosePolicy, ReflexParams, ReflexPolicy
+from reflex_envs import sensors
 from reflex_envs.envs.grasp_config import MAX_PHASE_SECONDS, GraspTaskConfig
 from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.envs.wrappers import FingertipVelocityMap, SuccessBonus
 from reflex_envs.registration import ENV_SPECS
-from reflex_envs.sensors import (
-    ContactProbability,
-    Dropout,
-    FalsePositive,
-    ForceNoise,
-    Latency,
-    LocationNoise,
-    MinForce,
-    SampleHold,
-    TactileNoise,
-)
 
 SIM_IDS = [i for i in ENV_SPECS if "Hardware" not in i]
 FUZZ_STEPS = 200
@@ -198,15 +188,30 @@ BAD_INPUTS: list[tuple[str, Callable[[], object], type[Exception], str]] = [
     ("tolerance_deg=nan", lambda: gym.make(ANTIPODAL, tolerance_deg=NAN), ValueError, "tolerance"),
     ("shape=3", lambda: gym.make(ANTIPODAL, shape=3), TypeError, "shape must be"),
     # Sensor stages: rates a 1 kHz simulation can express, forces within the sensor's range.
-    ("SampleHold(1e308)", lambda: SampleHold(1e308), ValueError, r"rate_hz .*\[1, 1000\]"),
-    ("SampleHold(2000)", lambda: SampleHold(2000.0), ValueError, "SampleHold.rate_hz"),
-    ("SampleHold('200')", lambda: SampleHold("200"), TypeError, "rate_hz must be a real"),
-    ("Latency(300)", lambda: Latency(300), ValueError, r"samples .*\[0, 200\]"),
-    ("MinForce(1e9)", lambda: MinForce(1e9), ValueError, r"newtons .*\[0, 30\]"),
-    ("ForceNoise(1e308)", lambda: ForceNoise(1e308), ValueError, "std_newton"),
-    ("LocationNoise(10)", lambda: LocationNoise(10.0), ValueError, "std_rad"),
-    ("logit_std 1e9", lambda: ContactProbability(0.6, 0.1, 1e9), ValueError, "logit_std"),
-    ("Dropout('0.1')", lambda: Dropout("0.1"), TypeError, "Dropout.p"),
+    (
+        "SampleHold(1e308)",
+        lambda: sensors.SampleHold(1e308),
+        ValueError,
+        r"rate_hz .*\[1, 1000\]",
+    ),
+    (
+        "SampleHold(2000)",
+        lambda: sensors.SampleHold(2000.0),
+        ValueError,
+        "SampleHold.rate_hz",
+    ),
+    (
+        "SampleHold('200')",
+        lambda: sensors.SampleHold("200"),
+        TypeError,
+        "rate_hz must be a real",
+    ),
+    ("Latency(300)", lambda: sensors.Latency(300), ValueError, r"samples .*\[0, 200\]"),
+    ("MinForce(1e9)", lambda: sensors.MinForce(1e9), ValueError, r"newtons .*\[0, 30\]"),
+    ("ForceNoise(1e308)", lambda: sensors.ForceNoise(1e308), ValueError, "std_newton"),
+    ("LocationNoise(10)", lambda: sensors.LocationNoise(10.0), ValueError, "std_rad"),
+    ("logit_std 1e9", lambda: sensors.ContactProbability(0.6, 0.1, 1e9), ValueError, "logit_std"),
+    ("Dropout('0.1')", lambda: sensors.Dropout("0.1"), TypeError, "Dropout.p"),
     # Policies and the learning wrappers' maps (their kwargs come from JSON files, too).
     ("ReflexPolicy(['cfgd'])", lambda: ReflexPolicy(["cfgd"]), ValueError, "valid: cfgd, pgd"),
     ("ReflexParams(horizon='1')", lambda: ReflexParams(horizon="1"), TypeError, "horizon"),
@@ -239,7 +244,9 @@ def test_legal_edge_inputs_work() -> None:
     assert env.unwrapped.sizes == (0,) and env.unwrapped.pregrasp_error == 3.0
     assert gym.make(GRASP, max_episode_seconds=3600, width=1, height=1).unwrapped.width == 1
     assert gym.make(ANTIPODAL, step_length=0.01, tolerance_deg=359.0).unwrapped.step_length == 0.01
-    assert Latency(200, 200.0).seconds == 1.0 and SampleHold(1000.0).rate_hz == 1000.0
+    assert (
+        sensors.Latency(200, 200.0).seconds == 1.0 and sensors.SampleHold(1000.0).rate_hz == 1000.0
+    )
 
 
 def test_frames_of_any_allowed_size_render() -> None:
@@ -276,20 +283,22 @@ def test_the_longest_accepted_lift_test_ends(substeps: int) -> None:
 
 def test_extreme_accepted_sensor_models_keep_observations_valid() -> None:
     """The harshest sensor every stage accepts, and the fastest and slowest rates, run whole
-    episodes of random closing with valid observations (SampleHold(1e308) used to crash)."""
-    harshest = TactileNoise(
+    episodes of random closing with valid observations (sensors.SampleHold(1e308) used to crash)."""
+    harshest = sensors.TactileNoise(
         (
-            MinForce(30.0),
-            FalsePositive(1.0, force_newton=30.0),
-            LocationNoise(math.pi),
-            ForceNoise(30.0),
-            ContactProbability(30.0, 30.0, logit_std=10.0),
-            Dropout(1.0),
-            SampleHold(1.0),
-            Latency(1, 1.0),
+            sensors.MinForce(30.0),
+            sensors.FalsePositive(1.0, force_newton=30.0),
+            sensors.LocationNoise(math.pi),
+            sensors.ForceNoise(30.0),
+            sensors.ContactProbability(30.0, 30.0, logit_std=10.0),
+            sensors.Dropout(1.0),
+            sensors.SampleHold(1.0),
+            sensors.Latency(1, 1.0),
         )
     )
-    fastest = TactileNoise((ForceNoise(0.0), SampleHold(1000.0), Latency(1000, 1000.0)))
+    fastest = sensors.TactileNoise(
+        (sensors.ForceNoise(0.0), sensors.SampleHold(1000.0), sensors.Latency(1000, 1000.0))
+    )
     for noise in (harshest, fastest):
         env = gym.make(GRASP, tactile_noise=noise, max_episode_seconds=2.0)
         env.reset(seed=1)
