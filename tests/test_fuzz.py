@@ -211,6 +211,7 @@ BAD_INPUTS: list[tuple[str, Callable[[], object], type[Exception], str]] = [
     ("ForceNoise(1e308)", lambda: sensors.ForceNoise(1e308), ValueError, "std_newton"),
     ("LocationNoise(10)", lambda: sensors.LocationNoise(10.0), ValueError, "std_rad"),
     ("logit_std 1e9", lambda: sensors.ContactProbability(0.6, 0.1, 1e9), ValueError, "logit_std"),
+    ("TactileNoise(5)", lambda: sensors.TactileNoise(5), TypeError, "TactileNoise.stages"),
     ("Dropout('0.1')", lambda: sensors.Dropout("0.1"), TypeError, "Dropout.p"),
     # Policies and the learning wrappers' maps (their kwargs come from JSON files, too).
     ("ReflexPolicy(['cfgd'])", lambda: ReflexPolicy(["cfgd"]), ValueError, "valid: cfgd, pgd"),

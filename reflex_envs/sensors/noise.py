@@ -15,6 +15,7 @@ Recommended stage order, which the presets follow:
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from reflex_envs.sensors.detection import ContactProbability, Dropout, FalsePositive, MinForce
@@ -30,6 +31,10 @@ class TactileNoise:
     stages: tuple[StageSpec, ...] = ()
 
     def __post_init__(self) -> None:
+        if isinstance(self.stages, str) or not isinstance(self.stages, Sequence):
+            raise TypeError(
+                f"TactileNoise.stages must be a tuple of stage specs, got {self.stages!r}"
+            )
         object.__setattr__(self, "stages", tuple(self.stages))
         for stage in self.stages:
             if not isinstance(stage, StageSpec):
