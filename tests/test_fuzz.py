@@ -121,6 +121,7 @@ def test_malformed_actions_raise_and_change_nothing(env_id: str) -> None:
 
 # ---------------------------------------------------------------- constructor inputs
 GRASP, ANTIPODAL = "ReflexEnvs/Grasp-v0", "ReflexEnvs/Antipodal-v0"
+HARDWARE = "ReflexEnvs/GraspHardware-v0"
 NAN, INF = float("nan"), float("inf")
 
 BAD_INPUTS: list[tuple[str, Callable[[], object], type[Exception], str]] = [
@@ -213,6 +214,11 @@ BAD_INPUTS: list[tuple[str, Callable[[], object], type[Exception], str]] = [
     ("logit_std 1e9", lambda: sensors.ContactProbability(0.6, 0.1, 1e9), ValueError, "logit_std"),
     ("TactileNoise(5)", lambda: sensors.TactileNoise(5), TypeError, "TactileNoise.stages"),
     ("Dropout('0.1')", lambda: sensors.Dropout("0.1"), TypeError, "Dropout.p"),
+    # The hardware env (checked before any socket opens).
+    ("hardware timeout '1'", lambda: gym.make(HARDWARE, timeout_s="1"), TypeError, "timeout_s"),
+    ("hardware busy 0", lambda: gym.make(HARDWARE, busy_timeout_s=0), ValueError, "busy_timeout"),
+    ("hardware limit -1", lambda: gym.make(HARDWARE, max_episode_seconds=-1), ValueError, "> 0"),
+    ("hardware endpoint", lambda: gym.make(HARDWARE, endpoint=None), TypeError, "endpoint"),
     # Policies and the learning wrappers' maps (their kwargs come from JSON files, too).
     ("ReflexPolicy(['cfgd'])", lambda: ReflexPolicy(["cfgd"]), ValueError, "valid: cfgd, pgd"),
     ("ReflexParams(horizon='1')", lambda: ReflexParams(horizon="1"), TypeError, "horizon"),

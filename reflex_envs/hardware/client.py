@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from reflex_envs.checks import check_positive
 from reflex_envs.hardware.errors import ProtocolError, RobotCommandError, RobotConnectionError
 from reflex_envs.hardware.protocol import (
     Codec,
@@ -54,11 +55,11 @@ class RobotClient:
         timeout_s: float = 0.5,
         busy_timeout_s: float = 60.0,
     ) -> None:
-        if not (timeout_s > 0 and busy_timeout_s > 0):
-            raise ValueError("timeout_s and busy_timeout_s must be > 0")
+        self.timeout_s = check_positive("timeout_s", timeout_s)
+        self.busy_timeout_s = check_positive("busy_timeout_s", busy_timeout_s)
+        if not isinstance(endpoint, str):
+            raise TypeError(f"endpoint must be a string like {DEFAULT_ENDPOINT}, got {endpoint!r}")
         self.endpoints = Endpoints.parse(endpoint)
-        self.timeout_s = float(timeout_s)
-        self.busy_timeout_s = float(busy_timeout_s)
         self._codec = Codec(key)
         self._sockets = ClientSockets(self.endpoints)
         self.session: str | None = None

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from reflex_envs.checks import check_positive
 from reflex_envs.envs.grasp_interface import decode_action, grasp_action_space
 from reflex_envs.envs.validation import validate_action
 from reflex_envs.hardware.client import RobotClient
@@ -75,10 +76,8 @@ class HardwareGraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         busy_timeout_s: float = 60.0,
     ) -> None:
         EzPickle.__init__(self, endpoint, key, timeout_s, max_episode_seconds, busy_timeout_s)
-        if max_episode_seconds is not None and not max_episode_seconds > 0:
-            raise ValueError(
-                f"max_episode_seconds must be > 0 or None, got {max_episode_seconds!r}"
-            )
+        if max_episode_seconds is not None:
+            max_episode_seconds = check_positive("max_episode_seconds", max_episode_seconds)
         self.max_episode_seconds = max_episode_seconds
         self._observe = MeasuredObservation()
         self.robot = self._observe.robot
