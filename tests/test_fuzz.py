@@ -221,6 +221,7 @@ BAD_INPUTS: list[tuple[str, Callable[[], object], type[Exception], str]] = [
     ("hardware endpoint", lambda: gym.make(HARDWARE, endpoint=None), TypeError, "endpoint"),
     # Policies and the learning wrappers' maps (their kwargs come from JSON files, too).
     ("ReflexPolicy(['cfgd'])", lambda: ReflexPolicy(["cfgd"]), ValueError, "valid: cfgd, pgd"),
+    ("ReflexPolicy controller", lambda: ReflexPolicy(controller="qp"), TypeError, "controller"),
     ("ReflexParams(horizon='1')", lambda: ReflexParams(horizon="1"), TypeError, "horizon"),
     ("AntipodalPolicy speed", lambda: AntipodalPolicy(speed=None), TypeError, "speed"),
     ("pinch speed '0.1'", lambda: PinchClosePolicy(speed="0.1"), TypeError, "speed must be a"),

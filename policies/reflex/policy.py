@@ -217,6 +217,8 @@ class ReflexPolicy:
             raise TypeError(f"params must be a ReflexParams or None, got {type(params).__name__}")
         self.method = method
         self.params = params or ReflexParams()
+        if controller is not None and not isinstance(controller, FingertipController):
+            raise TypeError(f"controller must be a FingertipController or None, got {controller!r}")
         if controller is None:
             controller = FingertipController(
                 build_controller_model(),

@@ -91,6 +91,8 @@ class ObservationCheck:
     def __init__(
         self, space: spaces.Dict, keys: Sequence[str] | None = None, owner: str = "policy"
     ) -> None:
+        if not isinstance(space, spaces.Dict):
+            raise TypeError(f"{owner} needs a Dict observation space, got {space!r}")
         keys = tuple(space.spaces) if keys is None else tuple(keys)
         self.shapes = {k: tuple(space[k].shape) for k in keys}
         self.owner = owner
