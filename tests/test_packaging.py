@@ -22,17 +22,14 @@ from reflex_envs.registration import ENV_SPECS
 ROOT = Path(__file__).resolve().parents[1]
 
 
+VECTORS = ("fingertip_pos", "tactile_point", "tactile_force", "contact_point", "contact_normal")
 GRASP_KEYS = {
-    "qpos": (15,),
-    "qvel": (15,),
-    "fingertip_pos": (2, 3),
+    **dict.fromkeys(("qpos", "qvel"), (15,)),
+    **dict.fromkeys(VECTORS, (2, 3)),
     "fingertip_quat": (2, 4),
     "tactile_prob": (2,),
-    "tactile_point": (2, 3),
-    "tactile_force": (2, 3),
-    "contact_point": (2, 3),
-    "contact_normal": (2, 3),
 }
+"""The documented Grasp observation (docs/environments.md), written out independently."""
 ANTIPODAL_KEYS = {"contact_point": (2, 3), "contact_normal": (2, 3), "grasp_angle": (2,)}
 
 
