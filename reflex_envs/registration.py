@@ -36,6 +36,12 @@ ENV_SPECS: dict[str, dict[str, Any]] = {
         "kwargs": {"objects": ("superquadric",)},
     },
     "ReflexEnvs/GraspTorus-v0": {"entry_point": _GRASP, "kwargs": {"objects": ("torus",)}},
+    # Beyond the paper: a regime in which grasp quality decides the outcome (docs/results.md,
+    # "Robustness"): slippery fingertips (sliding friction 0.4) and a shake after the hold.
+    "ReflexEnvs/GraspSlippery-v0": {
+        "entry_point": _GRASP,
+        "kwargs": {"friction": 0.4, "disturbance": "shake"},
+    },
     # The same spaces over a robot connection (docs/hardware.md); a server must be running.
     "ReflexEnvs/GraspHardware-v0": {
         "entry_point": "reflex_envs.hardware.env:HardwareGraspEnv",

@@ -46,6 +46,9 @@ RECORD_KEYS = {
     "angle_at_lift_deg_iqr",
     "time_to_lift_s_median",
     "displacement_m_median",
+    "env_kwargs",
+    "success_ci95",
+    "hold_slip_mm_median",
 }
 
 

@@ -17,6 +17,7 @@ from reflex_envs.benchmarking.episodes import (
     episode_env_kwargs,
     make_policy,
     run_job,
+    sweep_jobs,
 )
 from reflex_envs.benchmarking.policy_specs import (
     POLICY_REGISTRY,
@@ -64,5 +65,6 @@ __all__ = [
     "run_job",
     "run_jobs",
     "summarize",
+    "sweep_jobs",
     "valid_specs",
 ]

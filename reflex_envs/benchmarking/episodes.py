@@ -68,6 +68,20 @@ class EpisodeRecord:
     steps: int
     outcome: str
     """One of :data:`OUTCOMES`."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """The regime the episode ran in: the benchmark's env kwargs (without size balancing)."""
+    friction: float = math.nan
+    """The episode's fingertip-object sliding friction (drawn when a range was given)."""
+    mass_scale: float = math.nan
+    """The episode's object mass factor (drawn when a range was given)."""
+    hold_slip_mm: float = math.nan
+    """Object motion relative to the fingertip midpoint over the lift test's hold [mm]."""
+    disturbance_survived: bool | None = None
+    """Still held after the disturbance; None without one."""
+    resisted_force_n: float = math.nan
+    """With "wrench": the downward force withstood [N] (0 if the lift failed)."""
+    resisted_torque_nm: float = math.nan
+    """With "wrench": the torque about the pinch axis withstood [N m]."""
     trace: AngleTrace | None = field(default=None, compare=False)
 
     def metrics(self) -> dict[str, Any]:
@@ -87,6 +101,9 @@ class EpisodeJob:
     env_kwargs: dict[str, Any]
     seed: int
     trace: bool = False
+    regime: dict[str, Any] | None = None
+    """The env kwargs the record reports and is grouped by: the id's registered kwargs updated
+    by ``env_kwargs`` without the per-episode size balancing; None for ``env_kwargs`` itself."""
 
 
 class _Collector:
@@ -168,8 +185,22 @@ def run_job(job: EpisodeJob) -> EpisodeRecord:
         ),
         steps=result.steps,
         outcome=outcome,
+        env_kwargs=dict(job.env_kwargs if job.regime is None else job.regime),
+        friction=_number(info.get("friction")),
+        mass_scale=_number(info.get("mass_scale")),
+        hold_slip_mm=_number(info.get("hold_slip_mm")),
+        disturbance_survived=(
+            None if info.get("disturbance_survived") is None else bool(info["disturbance_survived"])
+        ),
+        resisted_force_n=_number(info.get("resisted_force_n")),
+        resisted_torque_nm=_number(info.get("resisted_torque_nm")),
         trace=collector.angle_trace(dt) if job.trace else None,
     )
+
+
+def _number(value: Any) -> float:
+    """``value`` as a float; NaN for None."""
+    return math.nan if value is None else float(value)
 
 
 def episode_env_kwargs(
@@ -212,9 +243,33 @@ def benchmark_jobs(
     return [
         EpisodeJob(
             name, source, env_id, episode_env_kwargs(kwargs, k, balance_sizes), seed + k,
-            trace=k < trace_episodes,
+            trace=k < trace_episodes, regime={**gym.spec(env_id).kwargs, **kwargs},
         )  # fmt: skip
         for name, source in sources.items()
         for env_id in envs
         for k in range(episodes)
+    ]
+
+
+def sweep_jobs(
+    policies: Sequence[str] | Mapping[str, PolicySource],
+    envs: Sequence[str],
+    episodes: int,
+    axis: str,
+    values: Sequence[Any],
+    seed: int = 0,
+    env_kwargs: Mapping[str, Any] | None = None,
+    trace_episodes: int = 0,
+    balance_sizes: bool = False,
+) -> list[EpisodeJob]:
+    """:func:`benchmark_jobs` for each value of the env kwarg ``axis``: every policy x env x
+    value x seed, value-major; each job carries its regime, so any backend runs it unchanged."""
+    if not values:
+        raise ValueError(f"the sweep over {axis} has no values")
+    base = dict(env_kwargs or {})
+    return [
+        job
+        for value in values
+        for job in benchmark_jobs(policies, envs, episodes, seed, {**base, axis: value},
+                                  trace_episodes, balance_sizes)  # fmt: skip
     ]

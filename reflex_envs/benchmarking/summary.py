@@ -1,20 +1,24 @@
-"""Aggregate benchmark episodes per (policy, env) and object family: numbers, JSON, table.
+"""Aggregate benchmark episodes per (policy, env, regime) and object family: numbers, JSON, table.
 
-Statistics are NaN-safe. An episode without a lift request counts as a failure and is left out
-of the angle and time medians; so is an episode whose lift came without both fingertips
-touching (its angle is undefined) from the angle statistics. Displacement counts every episode
-(at the lift request, or at the episode's end without one). Undefined numbers are NaN here and
-``null`` in JSON.
+Episodes are grouped by (policy, env, regime), the regime being the records' ``env_kwargs``.
+Success rates come with exact (Clopper-Pearson) 95 % binomial intervals. Statistics are
+NaN-safe. An episode without a lift request counts as a failure and is left out of the angle
+and time medians; so is an episode whose lift came without both fingertips touching (its angle
+is undefined) from the angle statistics. Displacement counts every episode (at the lift
+request, or at the episode's end without one); hold slip the successful lifts. Undefined
+numbers are NaN here and ``null`` in JSON.
 """
 
 from __future__ import annotations
 
+import json
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from scipy.stats import binomtest
 
 from reflex_envs.benchmarking.episodes import OUTCOMES, EpisodeRecord
 from reflex_envs.sim.objects import FAMILIES
@@ -43,10 +47,31 @@ class Summary:
     """Median time of the lift request [s], over the lifted episodes."""
     displacement_m_median: float
     """Median object displacement before the lift [m], over every episode."""
+    env_kwargs: dict[str, Any]
+    """The regime: the env kwargs of the group's episodes."""
+    success_ci95: tuple[float, float]
+    """Exact 95 % binomial interval of ``success_rate``."""
+    hold_slip_mm_median: float
+    """Median object slip relative to the fingertips over the hold [mm], successful lifts."""
+    disturbance_success_rate: float
+    """Episodes still holding the object after the disturbance (NaN without a disturbance)."""
+    disturbance_ci95: tuple[float, float]
+    """Its exact 95 % binomial interval (NaN without a disturbance)."""
+    resisted_force_n_median: float
+    """With "wrench": median downward force withstood [N], over every episode (0: lift failed)."""
+    resisted_torque_nm_median: float
+    """With "wrench": median torque about the pinch axis withstood [N m], every episode."""
 
     def to_json(self, with_family: bool) -> dict[str, Any]:
         """A JSON-ready dict (NaN as None), with or without the ``family`` key."""
         out = {k: _nan_to_none(v) for k, v in asdict(self).items()}
+        for key in ("success_ci95", "disturbance_ci95"):
+            out[key] = [_nan_to_none(v) for v in out[key]]
+        out["env_kwargs"] = jsonable(self.env_kwargs)
+        if math.isnan(self.disturbance_success_rate):
+            del out["disturbance_success_rate"], out["disturbance_ci95"]
+        if math.isnan(self.resisted_force_n_median):
+            del out["resisted_force_n_median"], out["resisted_torque_nm_median"]
         if not with_family:
             del out["family"]
         return out
@@ -67,12 +92,42 @@ def iqr(values: Iterable[float]) -> float:
     return float(q75 - q25)
 
 
+def binomial_ci95(successes: int, trials: int) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) 95 % interval of a success rate; NaNs for no trials."""
+    if trials == 0:
+        return (math.nan, math.nan)
+    ci = binomtest(successes, trials).proportion_ci(confidence_level=0.95, method="exact")
+    return (float(ci.low), float(ci.high))
+
+
+def jsonable(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``kwargs`` with JSON-ready values: tuples as lists, other objects as their repr."""
+    out: dict[str, Any] = {}
+    for key, value in kwargs.items():
+        if isinstance(value, tuple | list):
+            value = list(value)
+        try:
+            json.dumps(value, allow_nan=False)
+        except (TypeError, ValueError):
+            value = repr(value)
+        out[key] = value
+    return out
+
+
+def regime_key(kwargs: Mapping[str, Any]) -> str:
+    """A hashable, order-free key of a regime (env kwargs)."""
+    return json.dumps(jsonable(kwargs), sort_keys=True)
+
+
 def summarize_group(records: Sequence[EpisodeRecord], family: str = ALL_FAMILIES) -> Summary:
     """Statistics of ``records``, which share one policy and env (ValueError if empty)."""
     if not records:
         raise ValueError("no episodes to summarize")
     lifted = [r for r in records if r.lifted]
     successes = sum(r.is_success for r in records)
+    disturbed = [r for r in records if r.disturbance_survived is not None]
+    survived = sum(bool(r.disturbance_survived) for r in disturbed)
+    nan_pair = (math.nan, math.nan)
     return Summary(
         policy=records[0].policy,
         env=records[0].env,
@@ -85,15 +140,22 @@ def summarize_group(records: Sequence[EpisodeRecord], family: str = ALL_FAMILIES
         angle_at_lift_deg_iqr=iqr(r.angle_at_lift_deg for r in lifted),
         time_to_lift_s_median=median(r.time_to_lift_s for r in lifted),
         displacement_m_median=median(r.displacement_m for r in records),
+        env_kwargs=dict(records[0].env_kwargs),
+        success_ci95=binomial_ci95(successes, len(records)),
+        hold_slip_mm_median=median(r.hold_slip_mm for r in records if r.is_success),
+        disturbance_success_rate=survived / len(disturbed) if disturbed else math.nan,
+        disturbance_ci95=binomial_ci95(survived, len(disturbed)) if disturbed else nan_pair,
+        resisted_force_n_median=median(r.resisted_force_n for r in records),
+        resisted_torque_nm_median=median(r.resisted_torque_nm for r in records),
     )
 
 
 def summarize(records: Sequence[EpisodeRecord], by_family: bool = False) -> list[Summary]:
-    """One summary per (policy, env), in first-seen order; with ``by_family``, one per family
-    present (in :data:`FAMILIES` order) followed by the all-families one."""
-    groups: dict[tuple[str, str], list[EpisodeRecord]] = {}
+    """One summary per (policy, env, regime), in first-seen order; with ``by_family``, one per
+    family present (in :data:`FAMILIES` order) followed by the all-families one."""
+    groups: dict[tuple[str, str, str], list[EpisodeRecord]] = {}
     for r in records:
-        groups.setdefault((r.policy, r.env), []).append(r)
+        groups.setdefault((r.policy, r.env, regime_key(r.env_kwargs)), []).append(r)
     out = []
     for group in groups.values():
         if by_family:
@@ -112,13 +174,13 @@ def families_of(records: Iterable[EpisodeRecord]) -> list[str]:
 
 
 def results_json(records: Sequence[EpisodeRecord], settings: dict[str, Any]) -> dict[str, Any]:
-    """The benchmark's JSON document: ``records`` (one per (policy, env)), ``by_family``,
+    """The benchmark's JSON document: ``records`` (one per (policy, env, regime)), ``by_family``,
     ``episodes`` (every episode's metrics) and the run's ``settings``."""
     per_family = [s for s in summarize(records, by_family=True) if s.family != ALL_FAMILIES]
     return {
         "records": [s.to_json(with_family=False) for s in summarize(records)],
         "by_family": [s.to_json(with_family=True) for s in per_family],
-        "episodes": [r.metrics() for r in records],
+        "episodes": [{**r.metrics(), "env_kwargs": jsonable(r.env_kwargs)} for r in records],
         "settings": settings,
     }
 
@@ -128,6 +190,10 @@ _COLUMNS = (
     ("family", "{}"),
     ("episodes", "{}"),
     ("success", "{:.0%}"),
+    ("95% CI", "{}"),
+    ("after dist.", "{:.0%}"),
+    ("F_res med [N]", "{:.1f}"),
+    ("slip med [mm]", "{:.2f}"),
     ("angle@lift med [deg]", "{:.1f}"),
     ("angle IQR [deg]", "{:.1f}"),
     ("t_lift med [s]", "{:.2f}"),
@@ -135,13 +201,20 @@ _COLUMNS = (
 )
 
 
+def regime_title(env: str, kwargs: Mapping[str, Any]) -> str:
+    """A table's title: the env id and its regime, ``key=value`` each."""
+    return "  ".join([env, *(f"{k}={v}" for k, v in jsonable(kwargs).items())])
+
+
 def format_table(summaries: Sequence[Summary]) -> str:
-    """Plain-text tables of ``summaries``, one per env (undefined numbers as "-")."""
+    """Plain-text tables of ``summaries``, one per env and regime (undefined numbers as "-")."""
     header = [name for name, _ in _COLUMNS]
+    titles = dict.fromkeys(regime_title(s.env, s.env_kwargs) for s in summaries)
     return "\n\n".join(
-        _block(env, header, [_cells(s) for s in summaries if s.env == env])
-        for env in dict.fromkeys(s.env for s in summaries)
-    )
+        _block(title, header,
+               [_cells(s) for s in summaries if regime_title(s.env, s.env_kwargs) == title])
+        for title in titles
+    )  # fmt: skip
 
 
 def format_outcomes(records: Sequence[EpisodeRecord]) -> str:
@@ -149,15 +222,17 @@ def format_outcomes(records: Sequence[EpisodeRecord]) -> str:
     the episode ended without one (time limit, knocked away, physics diverged)."""
     header = ["policy", "episodes", "held", "dropped", *OUTCOMES[1:]]
     blocks = []
-    for env in dict.fromkeys(r.env for r in records):
+    titles = [regime_title(r.env, r.env_kwargs) for r in records]
+    for title in dict.fromkeys(titles):
         rows = []
-        for policy in dict.fromkeys(r.policy for r in records if r.env == env):
-            group = [r for r in records if r.env == env and r.policy == policy]
+        in_block = [r for r, t in zip(records, titles, strict=True) if t == title]
+        for policy in dict.fromkeys(r.policy for r in in_block):
+            group = [r for r in in_block if r.policy == policy]
             tested = [r for r in group if r.outcome == OUTCOMES[0]]
             held = sum(r.is_success for r in tested)
             ended = [sum(r.outcome == o for r in group) for o in OUTCOMES[1:]]
             rows.append([policy, *map(str, (len(group), held, len(tested) - held, *ended))])
-        blocks.append(_block(env, header, rows))
+        blocks.append(_block(title, header, rows))
     return "\n\n".join(blocks)
 
 
@@ -174,12 +249,20 @@ def _cells(s: Summary) -> list[str]:
         s.family,
         s.episodes,
         s.success_rate,
+        _interval(s.success_ci95),
+        s.disturbance_success_rate,
+        s.resisted_force_n_median,
+        s.hold_slip_mm_median,
         s.angle_at_lift_deg_median,
         s.angle_at_lift_deg_iqr,
         s.time_to_lift_s_median,
         s.displacement_m_median,
     )
     return [_format(fmt, v) for (_, fmt), v in zip(_COLUMNS, values, strict=True)]
+
+
+def _interval(ci: tuple[float, float]) -> str:
+    return f"{ci[0]:.0%}-{ci[1]:.0%}"
 
 
 def _join(cells: Sequence[str], widths: Sequence[int]) -> str:

@@ -12,6 +12,7 @@ import numpy as np
 from gymnasium.utils import EzPickle
 
 from reflex_envs.control import FingertipController
+from reflex_envs.envs.disturbance import check_disturbance
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.grasp_interface import (
     LIFT_METRIC_KEYS,
@@ -22,12 +23,20 @@ from reflex_envs.envs.grasp_interface import (
     measured_mean_angle,
 )
 from reflex_envs.envs.grasp_observation import contacts_in_world, grasp_observation
-from reflex_envs.envs.lift_test import LiftTest
+from reflex_envs.envs.lift_outcome import LiftRun
 from reflex_envs.envs.pregrasp import EpisodeSetup, sample_setup
+from reflex_envs.envs.regime import PhysicalRegime, Value, regime_model
 from reflex_envs.envs.validation import validate_action
 from reflex_envs.geometry import grasp_angles
 from reflex_envs.rendering import check_rendering
-from reflex_envs.sensors import TactileNoise, TactileReading, TactileSensor, ideal_reading
+from reflex_envs.sensors import (
+    TactileNoise,
+    TactileReading,
+    TactileSensor,
+    ideal_reading,
+    make_tactile_noise,
+    scale_noise,
+)
 from reflex_envs.sim.objects import (
     FAMILIES,
     OBJECT_BODY,
@@ -100,8 +109,14 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     at 1 kHz by PD on an integrated target with gravity compensation; one step is 5 ms.
 
     Lift test: once asked for, the env ignores the joint commands and runs the same script for
-    every policy (squeeze, raise 10 cm, hold 1 s; :class:`LiftTest`), then terminates.
-    ``info["is_success"]``: the object is still between the fingertips and above the table.
+    every policy (:class:`~reflex_envs.envs.lift_test.LiftTest`): squeeze 0.25 s, raise 10 cm in
+    1 s, hold 1 s, each fingertip regulating its sensed normal force to
+    ``config.lift_grip_force`` (5 N); then the ``disturbance`` (docs/environments.md), and it
+    terminates. ``info["is_success"]``: after the hold, the object is still between the
+    fingertips and above the table. "shake" shakes the hand (``disturbance_survived``: still
+    held after it); "wrench" ramps a torque about the pinch axis, then a downward force, on the
+    object until it slips (``resisted_torque_nm``, ``resisted_force_n``). The scripts read no
+    object state.
 
     Reward (shaping for learning; reward == sum of ``info["reward_*"]``): ``reward_contact``
     per fingertip truly touching the object, ``reward_angle`` times the decrease of the true mean
@@ -119,7 +134,10 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     ``lifting``, ``qp_status``; at the end
     of an episode also ``is_success``, ``grasp_angle_at_lift_deg``,
     ``measured_grasp_angle_at_lift_deg``, ``time_to_lift_s``, ``object_displacement_m`` (NaN when
-    no lift was asked for), ``object_family`` and ``object_size``.
+    no lift was asked for), ``object_family``, ``object_size``, the episode's ``friction`` and
+    ``mass_scale``, ``hold_slip_mm`` (the object's motion relative to the fingertip midpoint
+    over the hold [mm]; NaN unless the hold ran), ``disturbance_survived``,
+    ``resisted_force_n`` [N] and ``resisted_torque_nm`` [N m] (None unless they apply).
 
     Args:
         objects: families to draw from: "box", "cylinder", "ellipsoid" (the paper's, five sizes
@@ -131,6 +149,15 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         render_mode: None, "rgb_array" or "human".
         width, height: rgb_array frame size [px].
         config: task constants (:class:`GraspTaskConfig`).
+        friction: sliding friction of the fingertip-object contacts, in [0.01, 10], or a
+            (low, high) range drawn uniformly at each reset.
+        mass_scale: factor on the object's mass and inertia, in [0.01, 100], or a range.
+        tactile_noise_scale: factor on every magnitude of the ``tactile_noise`` model (0: ideal
+            sensor, 1: the model as given, 2: twice as noisy; rate and latency unchanged).
+        disturbance: "none", "shake" or "wrench" (after the lift test's hold).
+
+    Ranges are drawn from ``env.np_random`` at reset after the object and its pose (friction,
+    then mass scale); numbers draw nothing, so the default regime's episodes are unchanged.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
@@ -146,10 +173,15 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         width: int = 320,
         height: int = 240,
         config: GraspTaskConfig | None = None,
+        friction: Value = 1.0,
+        mass_scale: Value = 1.0,
+        tactile_noise_scale: float = 1.0,
+        disturbance: str = "none",
     ) -> None:
         EzPickle.__init__(
             self, objects, sizes, tactile_noise, pregrasp_error, max_episode_seconds,
-            render_mode, width, height, config,
+            render_mode, width, height, config, friction, mass_scale, tactile_noise_scale,
+            disturbance,
         )  # fmt: skip
         families = (objects,) if isinstance(objects, str) else tuple(objects)
         unknown = [f for f in families if f not in FAMILIES]
@@ -169,6 +201,9 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
                 f"got {render_mode!r}"
             )
         check_rendering(render_mode)
+        self.regime = PhysicalRegime(friction, mass_scale)
+        self.disturbance = check_disturbance(disturbance)
+        noise = scale_noise(make_tactile_noise(tactile_noise), tactile_noise_scale)
         self.families = families
         self.sizes = sizes
         self.pregrasp_error = float(pregrasp_error)
@@ -178,7 +213,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self.config = config or GraspTaskConfig()
         self.controller = FingertipController(build_controller_model())
         self.robot: RobotInfo = self.controller.robot
-        self.sensor = TactileSensor(tactile_noise, self.robot.fingertip_radius)
+        self.sensor = TactileSensor(noise, self.robot.fingertip_radius)
         self.dt = self.config.substeps * self.controller.model.opt.timestep
         self.observation_space = grasp_observation_space(self.robot)
         self.action_space = grasp_action_space()
@@ -187,6 +222,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self.data: mujoco.MjData | None = None
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
+        self._regime_models: dict[ObjectSpec, mujoco.MjModel] = {}
 
     # ------------------------------------------------------------------ reset
     def reset(
@@ -198,9 +234,13 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         rng = self.np_random
         setup = sample_setup(rng, self.families, self.sizes, self.pregrasp_error, self.config)
         self.setup = setup
-        self.model = _scene_model(setup.obj)
+        pristine = _scene_model(setup.obj)
+        self._object_body = pristine.body(OBJECT_BODY).id
+        self._friction, self._mass_scale = self.regime.sample(rng)
+        self.model = regime_model(pristine, self._regime_models, setup.obj,
+                                  self.robot.fingertip_geom_ids, self._object_body,
+                                  self._friction, self._mass_scale)  # fmt: skip
         self.data = mujoco.MjData(self.model)
-        self._object_body = self.model.body(OBJECT_BODY).id
         self._object_qpos_adr = int(self.model.joint(OBJECT_JOINT).qposadr[0])
         self._place_object(setup)
         q = self._pregrasp_configuration(setup)
@@ -211,13 +251,14 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
                                 self.config.substeps)  # fmt: skip
         self.data.time = 0.0
         self.sensor.reset(np.random.default_rng(rng.integers(2**63)))
-        self._lift: LiftTest | None = None
+        self._lift: LiftRun | None = None
         self._lift_metrics: dict[str, Any] = {}
         self._object_start = self._object_pos().copy()
         ideal = ideal_reading(self.model, self.data, self.robot)
         self._true_angle = self._true_mean_angle(ideal)
         self._last_touch = (float("nan"), -np.inf)  # last true angle with both contacts, time
-        self._obs = grasp_observation(self.data, self.robot, self.sensor(ideal, 0.0))
+        self._reading = self.sensor(ideal, 0.0)
+        self._obs = grasp_observation(self.data, self.robot, self._reading)
         self._qp_status = "ok"
         return self._obs, self._info(ideal)
 
@@ -242,10 +283,14 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         return q
 
     def _lift_command(self) -> np.ndarray:
-        """Joint velocities [rad/s] of the lift test's next step, through the same QP."""
+        """Joint velocities [rad/s] of the lift test's next step, through the same QP, from
+        proprioception and the sensed normal forces; sets the step's external wrench."""
         tips = self.data.site_xpos[self.robot.fingertip_site_ids]
+        sensed = np.where(self._reading.prob > 0.5, self._reading.normal_force, 0.0)
+        linear, angular, weights, wrench = self._lift.command(tips, sensed)
+        self.data.xfrc_applied[self._object_body] = wrench
         result = self.controller.track(
-            self.data.qpos[self.robot.qpos_adr], self._lift.fingertip_velocities(tips)
+            self.data.qpos[self.robot.qpos_adr], linear, angular, weights
         )
         self._qp_status = result.status
         return result.qdot
@@ -275,9 +320,13 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         except PhysicsDiverged as exc:
             return self._end_diverged(str(exc))
         ideal = ideal_reading(self.model, self.data, self.robot)
-        self._obs = grasp_observation(
-            self.data, self.robot, self.sensor(ideal, float(self.data.time))
-        )
+        self._reading = self.sensor(ideal, float(self.data.time))
+        self._obs = grasp_observation(self.data, self.robot, self._reading)
+        if self._lift is not None:
+            adr = self._object_qpos_adr
+            self._lift.observe(self._object_pos(), self.data.qpos[adr + 3 : adr + 7],
+                               self.data.site_xpos[self.robot.fingertip_site_ids],
+                               self.setup.position[2])  # fmt: skip
 
         c = self.config
         true_contact = in_contact(ideal.prob)
@@ -298,7 +347,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         knocked = self._lift is None and self._object_displacement() > c.knocked_distance
         if self._lift is not None and self._lift.done:
             terminated = True
-            success = self._lift_succeeded()
+            success = bool(self._lift.lift_success)
             self._lift_metrics["is_success"] = success
             rewards["reward_success"] = c.reward_success * success
         elif knocked:
@@ -323,7 +372,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
 
     # ------------------------------------------------------------------ lift test
     def _start_lift(self) -> None:
-        self._lift = LiftTest(self.config, self.dt)
+        self._lift = LiftRun(self.config, self.dt, self.disturbance)
         measured = measured_mean_angle(self._obs)
         angle = self._true_angle
         last_angle, last_time = self._last_touch
@@ -336,22 +385,16 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             "object_displacement_m": self._object_displacement(),
         }
 
-    def _lift_succeeded(self) -> bool:
-        c = self.config
-        obj = self._object_pos()
-        tips = self.data.site_xpos[self.robot.fingertip_site_ids]
-        raised = obj[2] - self.setup.position[2] >= c.success_height
-        seg = tips[1] - tips[0]
-        s = np.clip(np.dot(obj - tips[0], seg) / np.dot(seg, seg), 0.0, 1.0)
-        between = np.linalg.norm(obj - (tips[0] + s * seg)) <= c.success_between_tips
-        return bool(raised and between)
-
     def _episode_metrics(self) -> dict[str, Any]:
         metrics: dict[str, Any] = {"is_success": False}
         metrics.update(dict.fromkeys(LIFT_METRIC_KEYS, float("nan")))
+        outcome = LiftRun(self.config, self.dt, self.disturbance) if self._lift is None else None
+        metrics.update((outcome or self._lift).metrics)
         metrics.update(self._lift_metrics)
         metrics["object_family"] = self.setup.obj.family
         metrics["object_size"] = self.setup.size_index
+        metrics["friction"] = self._friction
+        metrics["mass_scale"] = self._mass_scale
         return metrics
 
     # ------------------------------------------------------------------ state helpers
@@ -379,6 +422,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
                 float(np.rad2deg(self._true_angle)) if np.isfinite(self._true_angle) else None
             ),
             "lifting": self._lift is not None,
+            "lift_phase": None if self._lift is None else self._lift.phase,
             "qp_status": self._qp_status,
         }
 

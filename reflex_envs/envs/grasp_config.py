@@ -50,15 +50,51 @@ class GraspTaskConfig:
     """[s] the true angle at the lift request falls back to the last one with both true
     contacts within this window (sliding contacts flicker for single physics steps)."""
     squeeze_speed: float = 0.02
-    """Fingertip speed toward each other during the lift test [m/s]."""
+    """Largest fingertip speed toward (or away from) the other fingertip in the lift test [m/s]."""
+    lift_grip_force: float = 5.0
+    """Normal force [N] per fingertip that the lift test regulates from the tactile force
+    reading, the same for every policy: a firm human precision pinch on a 20-220 g object."""
+    lift_grip_gain: float = 0.01
+    """[m/(s N)] closing speed per newton of grip-force error, clipped to ``squeeze_speed``."""
     squeeze_time: float = 0.25
+    """[s] closing to the grip force before the raise."""
     raise_height: float = 0.10
+    """[m] the raise, at constant speed over ``raise_time`` [s]."""
     raise_time: float = 1.0
     hold_time: float = 1.0
+    """[s] holding still at the grip force; ``info["hold_slip_mm"]`` is measured over it."""
     success_height: float = 0.05
     """Success: the object's centre ends at least this much above its resting height [m] ..."""
     success_between_tips: float = 0.03
     """... and within this distance of the segment between the fingertip centres [m]."""
+
+    # Disturbances after the hold (GraspEnv's ``disturbance``), the same for every policy.
+    shake_amplitude_m: tuple[float, float, float] = (0.02, 0.02, 0.02)
+    """"shake": hand translation amplitudes along world x, y, z [m] (sinusoids) ..."""
+    shake_frequency_hz: tuple[float, float, float] = (2.0, 1.5, 2.5)
+    """... and their frequencies [Hz]."""
+    shake_rotation_rad: float = 0.15
+    """"shake": amplitude of the hand's rotation about the pinch axis [rad] ..."""
+    shake_rotation_hz: float = 1.0
+    """... and its frequency [Hz]."""
+    shake_time: float = 2.0
+    """[s] of shaking; then ``shake_settle_time`` [s] of holding still before the verdict."""
+    shake_settle_time: float = 0.25
+    wrench_torque_rate: float = 0.5
+    """"wrench": first a torque about the pinch axis on the object grows at this rate [N m/s]..."""
+    wrench_torque_max: float = 0.5
+    """... up to this torque [N m] (``resisted_torque_nm`` is censored at it); then ..."""
+    wrench_release_time: float = 0.1
+    """... [s] without external wrench, then ..."""
+    wrench_force_rate: float = 20.0
+    """... a downward force on the object's centre of mass grows at this rate [N/s] ..."""
+    wrench_force_max: float = 20.0
+    """... up to this force [N] (``resisted_force_n`` is censored at it)."""
+    slip_distance: float = 0.005
+    """[m] a ramp ends when the object has moved this far relative to the fingertip midpoint
+    since the ramp began ..."""
+    slip_angle: float = 0.1
+    """... or (torque ramp) rotated this far [rad]."""
 
     # Truncation.
     knocked_distance: float = 0.10

@@ -46,9 +46,21 @@ LIFT_METRIC_KEYS = (
 )
 """Metrics of the lift request: true and measured mean angle [deg], its time [s], the object's
 displacement before it [m]; NaN when no lift was asked for."""
+OUTCOME_METRIC_KEYS = (
+    "hold_slip_mm",
+    "disturbance_survived",
+    "resisted_force_n",
+    "resisted_torque_nm",
+    "friction",
+    "mass_scale",
+)
+"""Metrics of what happened to the object: its slip in the hold [mm], whether it survived the
+disturbance (None without one), the wrench it resisted [N, N m] (None without "wrench"), and
+the episode's regime (fingertip friction, mass factor)."""
 EPISODE_METRIC_KEYS = (
     "is_success",
     *LIFT_METRIC_KEYS,
+    *OUTCOME_METRIC_KEYS,
     "object_family",
     "object_size",
     "knocked_away",

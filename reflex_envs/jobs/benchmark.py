@@ -32,6 +32,19 @@ or a model name of ``policies.learned``. After the table, the episodes' outcomes
         --resume results/sweep.jsonl --json results/sweep.json   # continue after a stop
     reflex-benchmark --policies cfgd,ppo:models/ppo.zip \\
         --envs ReflexEnvs/GraspTorus-v0,ReflexEnvs/GraspSuperquadric-v0 --episodes 10
+
+The physical regime (env kwargs; unset, each env id keeps its own; every record's
+``env_kwargs`` holds the id's registered kwargs updated by these): ``--friction`` (the
+fingertip-object sliding friction, a number or LOW:HIGH drawn per episode), ``--mass-scale``
+(object mass factor, number or LOW:HIGH), ``--tactile-noise-scale`` (factor on the noise
+preset's magnitudes), ``--disturbance`` (none, shake, wrench: after the lift test's hold).
+``--sweep AXIS=V1,V2,...`` runs every policy x env x value x seed for one of friction,
+mass_scale, tactile_noise_scale, disturbance or pregrasp_error (values as for the flag). The
+table then adds the 95 % interval of the success rate, the success after the disturbance, the
+median resisted force (wrench) and the median hold slip of the successful lifts.
+
+    reflex-benchmark --policies vanilla,cfgd --friction 0.4 --disturbance shake
+    reflex-benchmark --policies vanilla,cfgd --sweep friction=0.3,0.5,0.7,1.0
 """
 
 from __future__ import annotations
@@ -41,6 +54,8 @@ import json
 import sys
 import time
 from pathlib import Path
+
+import gymnasium as gym
 
 import reflex_envs
 from reflex_envs.benchmarking import (
@@ -54,9 +69,11 @@ from reflex_envs.benchmarking import (
     results_json,
     run_jobs,
     summarize,
+    sweep_jobs,
     valid_specs,
 )
 from reflex_envs.benchmarking.backends import BACKENDS, make_backend
+from reflex_envs.benchmarking.regime_args import SWEEP_AXES, parse_regime_value, parse_sweep
 from reflex_envs.cli import check_env_ids, check_extra, check_output, docstring_parser
 from reflex_envs.extras import MissingExtraError
 from reflex_envs.registration import grasp_env_ids
@@ -102,6 +119,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--tactile-noise", default="paper", choices=sorted(PRESETS), help="sensor noise preset"
     )
     parser.add_argument("--pregrasp-error", type=float, default=1.0, help="0: perfect pre-grasp")
+    parser.add_argument("--friction", type=parse_regime_value,
+                        help="fingertip-object sliding friction: a number or LOW:HIGH "
+                             "(default: the env id's, 1.0 for most)")
+    parser.add_argument("--mass-scale", type=parse_regime_value,
+                        help="object mass (and inertia) factor: a number or LOW:HIGH")
+    parser.add_argument("--tactile-noise-scale", type=float,
+                        help="factor on the noise preset's magnitudes (0: ideal sensor)")
+    parser.add_argument("--disturbance", choices=("none", "shake", "wrench"),
+                        help="after the lift test's hold")
+    parser.add_argument("--sweep", type=parse_sweep, metavar="AXIS=V1,V2,...",
+                        help=f"one run per value of AXIS ({', '.join(SWEEP_AXES)})")
     parser.add_argument("--trace-episodes", type=int, default=3, help="episodes in Fig. 12")
     parser.add_argument("--json", type=Path, help="write the results here")
     parser.add_argument("--plots", type=Path, help="write Fig. 9, 10, 12-like figures here")
@@ -164,11 +192,23 @@ def write_plots(records: list[EpisodeRecord], args: argparse.Namespace, env_kwar
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     env_kwargs = {"tactile_noise": args.tactile_noise, "pregrasp_error": args.pregrasp_error}
+    regime = {"friction": args.friction, "mass_scale": args.mass_scale,
+              "tactile_noise_scale": args.tactile_noise_scale, "disturbance": args.disturbance}
+    env_kwargs.update({k: v for k, v in regime.items() if v is not None})  # else the id's own
     try:
-        jobs = benchmark_jobs(args.policies, args.envs, args.episodes, args.seed, env_kwargs,
-                              args.trace_episodes, args.balance_sizes)  # fmt: skip
+        if args.sweep:
+            axis, values = args.sweep
+            jobs = sweep_jobs(args.policies, args.envs, args.episodes, axis, values, args.seed,
+                              env_kwargs, args.trace_episodes, args.balance_sizes)  # fmt: skip
+        else:
+            jobs = benchmark_jobs(args.policies, args.envs, args.episodes, args.seed,
+                                  env_kwargs, args.trace_episodes, args.balance_sizes)  # fmt: skip
+        regimes = {json.dumps([j.env, j.regime], default=repr): j for j in jobs}.values()
+        for job in regimes:  # a bad regime fails here, before any episode runs
+            if str(gym.spec(job.env).entry_point).endswith(":GraspEnv"):
+                gym.make(job.env, **job.env_kwargs).close()
         backend = make_backend(args.backend, args.ray_address)
-    except (PolicySpecError, MissingExtraError, ValueError) as exc:
+    except (PolicySpecError, MissingExtraError, ValueError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     results = args.resume or (args.json.with_suffix(".jsonl") if args.json else None)
@@ -192,6 +232,8 @@ def main(argv: list[str] | None = None) -> int:
             "policies": args.policies, "envs": args.envs, "episodes": args.episodes,
             "balance_sizes": args.balance_sizes,
             "seed": args.seed, **env_kwargs, "reflex_envs_version": reflex_envs.__version__,
+            "sweep": None if not args.sweep else {"axis": args.sweep[0],
+                                                  "values": list(args.sweep[1])},
         }  # fmt: skip
         args.json.parent.mkdir(parents=True, exist_ok=True)
         document = results_json(records, settings)

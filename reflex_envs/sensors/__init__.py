@@ -11,6 +11,7 @@ from reflex_envs.sensors.detection import ContactProbability, Dropout, FalsePosi
 from reflex_envs.sensors.ideal import Fingertips, ideal_reading
 from reflex_envs.sensors.measurement_noise import ForceNoise, LocationNoise
 from reflex_envs.sensors.noise import PRESETS, TactileNoise, make_tactile_noise
+from reflex_envs.sensors.noise_scale import check_noise_scale, scale_noise
 from reflex_envs.sensors.reading import TactileReading
 from reflex_envs.sensors.sensing_area import (
     PHI_RANGE_RAD,
@@ -42,7 +43,9 @@ __all__ = [
     "TactileReading",
     "TactileSensor",
     "angles_from_point",
+    "check_noise_scale",
     "ideal_reading",
     "make_tactile_noise",
     "point_from_angles",
+    "scale_noise",
 ]
