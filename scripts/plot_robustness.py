@@ -64,8 +64,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--axis", required=True, help="env kwarg on the x axis, e.g. friction")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     parser.add_argument("--title", default="", help="figure title (e.g. the regime)")
+    parser.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
+                        help="keep records whose env_kwargs[KEY] is VALUE or unset (repeatable)")
     args = parser.parse_args(argv)
     records = [r for path in args.json for r in json.loads(path.read_text())["records"]]
+    for condition in args.where:
+        key, _, text = condition.partition("=")
+        records = [r for r in records if str(r["env_kwargs"].get(key, text)) == text]
     plot(records, args.axis, args.out, args.title)
     print(f"figure in {args.out}")
     return 0

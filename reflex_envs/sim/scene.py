@@ -25,7 +25,7 @@ class PhysicsConfig:
     impratio: float = 10.0
     noslip_iterations: int = 3
     """Noslip post-solver iterations: a static hold at 5 N creeps 0.006 mm/s median (0.14 max)
-    instead of 0.13 (0.55) without, at ~0.7x the physics speed of a held object
+    instead of 0.13 (0.55) without, at 0.6x the physics speed of a held object
     (scripts/hold_fidelity.py)."""
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
 
