@@ -93,11 +93,12 @@ def test_policy_acts_on_the_observation_alone_and_outputs_valid_actions(shared_c
     env = gym.make("ReflexEnvs/GraspCylinder-v0", tactile_noise="paper")
     policy = make_policy("cfgd", shared_controller)
     obs, _ = env.reset(seed=1)
-    observations, actions = [], []
+    observations, actions, modes = [], [], set()
     for _ in range(150):
         plain = {k: np.array(obs[k]) for k in OBSERVATION_KEYS}  # no qvel, no info, no env
         frozen = copy.deepcopy(plain)
         action, state = policy.predict(plain)
+        modes.update(d.mode for d in policy.last_decisions if d is not None)
         for k in plain:  # the observation is not modified
             np.testing.assert_array_equal(plain[k], frozen[k])
         assert state is None
@@ -108,9 +109,7 @@ def test_policy_acts_on_the_observation_alone_and_outputs_valid_actions(shared_c
         obs, _, terminated, truncated, _ = env.step(action)
         assert not (terminated or truncated)
     env.close()
-    assert any(d.mode is Mode.ADJUSTING for d in policy.last_decisions if d is not None) or any(
-        a[LIFT_INDEX] > 0 for a in actions
-    )
+    assert Mode.ADJUSTING in modes or any(a[LIFT_INDEX] > 0 for a in actions)
     # A fresh policy fed deep copies of the same observation history acts identically.
     replay = make_policy("cfgd", shared_controller)
     for observation, action in zip(observations, actions, strict=True):

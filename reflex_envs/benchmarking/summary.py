@@ -18,7 +18,6 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from scipy.stats import binomtest
 
 from reflex_envs.benchmarking.episodes import OUTCOMES, EpisodeRecord
 from reflex_envs.sim.objects import FAMILIES
@@ -96,6 +95,8 @@ def binomial_ci95(successes: int, trials: int) -> tuple[float, float]:
     """Exact (Clopper-Pearson) 95 % interval of a success rate; NaNs for no trials."""
     if trials == 0:
         return (math.nan, math.nan)
+    from scipy.stats import binomtest  # heavy: imported only when an interval is computed
+
     ci = binomtest(successes, trials).proportion_ci(confidence_level=0.95, method="exact")
     return (float(ci.low), float(ci.high))
 
