@@ -99,3 +99,17 @@ def test_plot_robustness_draws_one_line_per_policy(tmp_path) -> None:
                        "--out", str(out))  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_range_regime_record_reads_back_equal_from_the_results_file() -> None:
+    import json
+
+    from reflex_envs.benchmarking.episodes import run_job
+    from reflex_envs.benchmarking.results_file import cell_line, line_records
+
+    jobs = sweep_jobs(["close25"], ["ReflexEnvs/GraspBox-v0"], 1, "friction", ((0.3, 0.6),))
+    record = run_job(jobs[0])
+    assert record.env_kwargs == {"objects": ["box"], "friction": [0.3, 0.6]}
+    assert 0.3 <= record.friction <= 0.6
+    (_, back), = line_records(json.loads(json.dumps(cell_line(jobs, [record]))))
+    assert back == record

@@ -185,7 +185,7 @@ def run_job(job: EpisodeJob) -> EpisodeRecord:
         ),
         steps=result.steps,
         outcome=outcome,
-        env_kwargs=dict(job.env_kwargs if job.regime is None else job.regime),
+        env_kwargs=plain_kwargs(job.env_kwargs if job.regime is None else job.regime),
         friction=_number(info.get("friction")),
         mass_scale=_number(info.get("mass_scale")),
         hold_slip_mm=_number(info.get("hold_slip_mm")),
@@ -196,6 +196,22 @@ def run_job(job: EpisodeJob) -> EpisodeRecord:
         resisted_torque_nm=_number(info.get("resisted_torque_nm")),
         trace=collector.angle_trace(dt) if job.trace else None,
     )
+
+
+def plain_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``kwargs`` in JSON form, as a record keeps them: sequences as lists, objects other than
+    str, bool, int, float and None as their repr (so a record read back from JSON is equal)."""
+
+    def plain(value: Any) -> Any:
+        if isinstance(value, Mapping):
+            return {str(k): plain(v) for k, v in value.items()}
+        if isinstance(value, list | tuple):
+            return [plain(v) for v in value]
+        if value is None or isinstance(value, str | bool | int | float):
+            return value
+        return repr(value)
+
+    return plain(dict(kwargs))
 
 
 def _number(value: Any) -> float:
