@@ -17,6 +17,7 @@ import pytest
 
 from policies import AntipodalPolicy, PinchClosePolicy, ReflexParams, ReflexPolicy
 from reflex_envs import sensors
+from reflex_envs.envs.grasp import GraspEnv
 from reflex_envs.envs.grasp_config import MAX_PHASE_SECONDS, GraspTaskConfig
 from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.envs.wrappers import FingertipVelocityMap, SuccessBonus
@@ -269,24 +270,33 @@ def test_frames_of_any_allowed_size_render() -> None:
 
 
 # ---------------------------------------------------------------- no episode runs forever
+@pytest.mark.parametrize("disturbance", ["none", "shake", "wrench"])
 @pytest.mark.parametrize("substeps", [1, 100])
-def test_the_longest_accepted_lift_test_ends(substeps: int) -> None:
+def test_the_longest_accepted_lift_test_ends(substeps: int, disturbance: str) -> None:
+    """Every phase at its longest accepted length: the script still ends, in whole steps."""
+    longest = MAX_PHASE_SECONDS
     config = GraspTaskConfig(
-        substeps=substeps,
-        squeeze_time=MAX_PHASE_SECONDS,
-        raise_time=MAX_PHASE_SECONDS,
-        hold_time=MAX_PHASE_SECONDS if substeps > 1 else 1e-300,
-    )
+        substeps=substeps, squeeze_time=longest, raise_time=longest, hold_time=longest,
+        shake_time=longest, shake_settle_time=longest, wrench_release_time=longest,
+        wrench_torque_max=0.5, wrench_torque_rate=0.5 / longest,
+        wrench_force_max=20.0, wrench_force_rate=20.0 / longest,
+    )  # fmt: skip
     dt = substeps * 1e-3
-    lift = LiftTest(config, dt)
+    lift = LiftTest(config, dt, disturbance)
     tips = np.array([[0.0, -0.03, 0.1], [0.0, 0.03, 0.1]])
-    bound = math.ceil(lift.duration / dt) + 1
+    phases = {"none": 3, "shake": 5, "wrench": 6}[disturbance]
+    assert lift.total_steps == round(phases * longest / dt)
     steps = 0
     while not lift.done:
-        lift.fingertip_velocities(tips)
+        lift.fingertip_twists(tips, np.zeros(2))
         steps += 1
-        assert steps <= bound, "the lift test does not end"
-    assert steps >= bound - 2
+        assert steps <= lift.total_steps, "the lift test does not end"
+    assert steps == lift.total_steps
+
+
+def test_lift_phase_times_off_the_control_step_fail_at_construction() -> None:
+    with pytest.raises(ValueError, match="hold_time must be a positive multiple of the control"):
+        GraspEnv(config=GraspTaskConfig(hold_time=1.0021))
 
 
 def test_extreme_accepted_sensor_models_keep_observations_valid() -> None:
