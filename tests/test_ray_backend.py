@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from reflex_envs.benchmarking import EpisodeRecord, benchmark_jobs, run_jobs
+from reflex_envs.benchmarking import EpisodeRecord, benchmark_jobs, run_jobs, sweep_jobs
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = benchmark_jobs(
@@ -131,6 +131,19 @@ def test_resume_on_ray_runs_only_the_cells_missing(
     seeds = [(e["job"]["policy"], e["job"]["env"], e["job"]["seed"]) for line in lines
              for e in line["episodes"]]  # fmt: skip
     assert len(lines) == 5 and len(seeds) == len(set(seeds)) == len(GRID)
+
+
+def test_a_regime_sweep_gives_the_same_records_on_ray_as_one_local_worker(
+    ray_instance: str,
+) -> None:
+    """--sweep jobs carry their regime: each value's records come back with its env kwargs,
+    the same on Ray as in one local process."""
+    sweep = sweep_jobs(["vanilla"], ["ReflexEnvs/GraspBox-v0"], 2, "friction", (0.3, 1.0),
+                       seed=3, env_kwargs={"tactile_noise": "paper"})  # fmt: skip
+    local = run_jobs(sweep, workers=1)
+    ray_records = run_jobs(sweep, workers=2, backend="ray", cell_episodes=1)
+    assert _metrics(ray_records) == _metrics(local)
+    assert [r.env_kwargs["friction"] for r in ray_records] == [0.3, 0.3, 1.0, 1.0]
 
 
 def test_workers_above_the_cluster_cpus_warn(ray_instance: str) -> None:
