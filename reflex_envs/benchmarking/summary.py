@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from reflex_envs.benchmarking.episodes import OUTCOMES, EpisodeRecord
+from reflex_envs.benchmarking.episodes import OUTCOMES, EpisodeRecord, plain_kwargs
 from reflex_envs.sim.objects import FAMILIES
 
 ALL_FAMILIES = "all"
@@ -66,7 +66,7 @@ class Summary:
         out = {k: _nan_to_none(v) for k, v in asdict(self).items()}
         for key in ("success_ci95", "disturbance_ci95"):
             out[key] = [_nan_to_none(v) for v in out[key]]
-        out["env_kwargs"] = jsonable(self.env_kwargs)
+        out["env_kwargs"] = plain_kwargs(self.env_kwargs)
         if math.isnan(self.disturbance_success_rate):
             del out["disturbance_success_rate"], out["disturbance_ci95"]
         if math.isnan(self.resisted_force_n_median):
@@ -101,23 +101,9 @@ def binomial_ci95(successes: int, trials: int) -> tuple[float, float]:
     return (float(ci.low), float(ci.high))
 
 
-def jsonable(kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    """``kwargs`` with JSON-ready values: tuples as lists, other objects as their repr."""
-    out: dict[str, Any] = {}
-    for key, value in kwargs.items():
-        if isinstance(value, tuple | list):
-            value = list(value)
-        try:
-            json.dumps(value, allow_nan=False)
-        except (TypeError, ValueError):
-            value = repr(value)
-        out[key] = value
-    return out
-
-
 def regime_key(kwargs: Mapping[str, Any]) -> str:
     """A hashable, order-free key of a regime (env kwargs)."""
-    return json.dumps(jsonable(kwargs), sort_keys=True)
+    return json.dumps(plain_kwargs(kwargs), sort_keys=True)
 
 
 def summarize_group(records: Sequence[EpisodeRecord], family: str = ALL_FAMILIES) -> Summary:
@@ -181,7 +167,7 @@ def results_json(records: Sequence[EpisodeRecord], settings: dict[str, Any]) -> 
     return {
         "records": [s.to_json(with_family=False) for s in summarize(records)],
         "by_family": [s.to_json(with_family=True) for s in per_family],
-        "episodes": [{**r.metrics(), "env_kwargs": jsonable(r.env_kwargs)} for r in records],
+        "episodes": [{**r.metrics(), "env_kwargs": plain_kwargs(r.env_kwargs)} for r in records],
         "settings": settings,
     }
 
@@ -204,7 +190,7 @@ _COLUMNS = (
 
 def regime_title(env: str, kwargs: Mapping[str, Any]) -> str:
     """A table's title: the env id and its regime, ``key=value`` each."""
-    return "  ".join([env, *(f"{k}={v}" for k, v in jsonable(kwargs).items())])
+    return "  ".join([env, *(f"{k}={v}" for k, v in plain_kwargs(kwargs).items())])
 
 
 def format_table(summaries: Sequence[Summary]) -> str:
