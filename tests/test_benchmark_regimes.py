@@ -113,3 +113,26 @@ def test_a_range_regime_record_reads_back_equal_from_the_results_file() -> None:
     assert 0.3 <= record.friction <= 0.6
     (_, back), = line_records(json.loads(json.dumps(cell_line(jobs, [record]))))
     assert back == record
+
+
+def test_plot_robustness_splits_panels_and_prints_the_rates(tmp_path) -> None:
+    import json
+
+    records = [replace(_record(policy=policy), env_kwargs={"pregrasp_error": error,
+                                                           "disturbance": "shake"},
+                       disturbance_survived=survived)
+               for policy, survived in (("cfgd", True), ("vanilla", False))
+               for error in (0.5, 2.0)]  # fmt: skip
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(results_json(records, {})))
+    out = tmp_path / "curve.png"
+    done = _run_script("scripts/plot_robustness.py", str(path), "--axis", "pregrasp_error",
+                       "--out", str(out), "--split", "--table")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = [line for line in done.stdout.splitlines() if line.startswith("| 0.5 ")]
+    assert [row.split(" | ")[1] for row in rows] == ["vanilla", "cfgd"]  # legend order
+    assert "| 0 % (" in rows[0] and "| 100 % (" in rows[1]  # after the shake
+    missing = _run_script("scripts/plot_robustness.py", str(path), "--axis", "friction",
+                          "--out", str(out))  # fmt: skip
+    assert missing.returncode != 0 and "friction" in missing.stderr
