@@ -32,12 +32,15 @@ MEASURES = (
 """(rate key, interval key, label) of the two success measures in a benchmark record."""
 
 
-def curves(records: list[dict], axis: str) -> dict[str, list[tuple[float, dict]]]:
+def curves(
+    records: list[dict], axis: str, default: float | None = None
+) -> dict[str, list[tuple[float, dict]]]:
     """Per policy, (axis value, record) sorted by value, policies in :data:`POLICY_ORDER`;
-    records without a number on the axis are skipped."""
+    records that leave the axis unset take ``default`` (the env's own value), and records
+    without a number on the axis are skipped."""
     out: dict[str, list[tuple[float, dict]]] = {}
     for record in records:
-        value = record["env_kwargs"].get(axis)
+        value = record["env_kwargs"].get(axis, default)
         if isinstance(value, int | float):
             out.setdefault(record["policy"], []).append((float(value), record))
     rank = {name: i for i, name in enumerate(POLICY_ORDER)}
@@ -54,8 +57,11 @@ def colour_of(policy: str, others: list[str]) -> tuple:
     return colormaps["tab10"](index % 10)
 
 
-def plot(records: list[dict], axis: str, path: Path, title: str, split: bool = False) -> None:
-    lines = curves(records, axis)
+def plot(
+    records: list[dict], axis: str, path: Path, title: str, split: bool = False,
+    default: float | None = None,
+) -> None:
+    lines = curves(records, axis, default)
     fig = Figure(figsize=(10.5, 4.2) if split else (6.4, 4.2), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True) if split else [fig.add_subplot()]
     values = sorted({v for points in lines.values() for v, _ in points})
@@ -93,12 +99,12 @@ def _percent(rate: float, ci: list[float]) -> str:
     return f"{100 * rate:.0f} % ({100 * ci[0]:.0f}-{100 * ci[1]:.0f})"
 
 
-def table(records: list[dict], axis: str) -> str:
+def table(records: list[dict], axis: str, default: float | None = None) -> str:
     """Markdown rows: axis value, policy, episodes, lift and after-disturbance success with
     their 95 % intervals, median angle at lift [deg]."""
     rows = [f"| {axis} | policy | episodes | lift success | after the disturbance "
             "| angle at lift, median [deg] |", "|---|---|---|---|---|---|"]  # fmt: skip
-    lines = curves(records, axis)
+    lines = curves(records, axis, default)
     for value in sorted({v for points in lines.values() for v, _ in points}):
         for policy, points in lines.items():
             for v, r in points:
@@ -125,16 +131,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--split", action="store_true",
                         help="lift and after-disturbance success in two panels")
     parser.add_argument("--table", action="store_true", help="also print a Markdown table")
+    parser.add_argument("--default", type=float, metavar="VALUE",
+                        help="axis value of records that leave it unset (the env's default, "
+                        "e.g. 1 for mass_scale)")
     args = parser.parse_args(argv)
     records = [r for path in args.json for r in json.loads(path.read_text())["records"]]
     for condition in args.where:
         key, _, text = condition.partition("=")
         records = [r for r in records if str(r["env_kwargs"].get(key, text)) == text]
-    if not curves(records, args.axis):
+    if not curves(records, args.axis, args.default):
         parser.error(f"no record has a number for {args.axis!r} (after --where)")
-    plot(records, args.axis, args.out, args.title, args.split)
+    plot(records, args.axis, args.out, args.title, args.split, args.default)
     if args.table:
-        print(table(records, args.axis))
+        print(table(records, args.axis, args.default))
     print(f"figure in {args.out}")
     return 0
 
