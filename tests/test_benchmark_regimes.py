@@ -136,3 +136,8 @@ def test_plot_robustness_splits_panels_and_prints_the_rates(tmp_path) -> None:
     missing = _run_script("scripts/plot_robustness.py", str(path), "--axis", "friction",
                           "--out", str(out))  # fmt: skip
     assert missing.returncode != 0 and "friction" in missing.stderr
+    default = _run_script("scripts/plot_robustness.py", str(path), "--axis", "friction",
+                          "--default", "1", "--out", str(out), "--table")  # fmt: skip
+    assert default.returncode == 0, default.stderr
+    rows = [line for line in default.stdout.splitlines() if line.startswith("| 1 | ")]
+    assert len(rows) == 4  # two policies x two pre-grasp errors, all at the default
