@@ -37,6 +37,7 @@ from reflex_envs.control import DEFAULT_COLLISION_PAIRS, FingertipController
 from reflex_envs.control.kinematics.mujoco_backend import MAX_DISTANCE
 from reflex_envs.envs.grasp import HOME_ARM
 from reflex_envs.envs.grasp_config import GraspTaskConfig
+from reflex_envs.envs.grasp_interface import decode_action, encode_action
 from reflex_envs.sim.robot import FINGERTIPS, JOINTS
 from reflex_envs.sim.scene import build_controller_model
 
@@ -88,9 +89,7 @@ def parse_args(argv: list[str] | None = None):
 
 def no_lift(action: np.ndarray) -> np.ndarray:
     """The action with the lift request off."""
-    action = action.copy()
-    action[15] = -1.0
-    return action
+    return encode_action(decode_action(action)[0], lift=False)
 
 
 def grasp_steps(figures: Figures, env: gym.Env, steps: int, seed: int) -> None:
@@ -103,7 +102,7 @@ def grasp_steps(figures: Figures, env: gym.Env, steps: int, seed: int) -> None:
     while len(step_ns) < steps:
         action = no_lift(env.action_space.sample())
         ctrl = unwrapped.data.ctrl.copy()
-        ctrl[unwrapped.robot.actuator_ids] = action[:15] * unwrapped.robot.v_max
+        ctrl[unwrapped.robot.actuator_ids] = decode_action(action)[0] * unwrapped.robot.v_max
         floor.time(unwrapped.model, unwrapped.data, ctrl)
         t0 = CLOCK()
         *_, terminated, truncated, _ = env.step(action)
@@ -128,8 +127,7 @@ def lift_steps(figures: Figures, env: gym.Env, episodes: int, seed: int) -> None
         env.reset(seed=seed + k)
         for _ in range(20):  # close a little first
             env.step(no_lift(env.action_space.sample()))
-        action = env.action_space.sample()
-        action[15] = 1.0
+        action = encode_action(decode_action(env.action_space.sample())[0], lift=True)
         done = False
         while not done:
             floor.time(unwrapped.model, unwrapped.data, None)

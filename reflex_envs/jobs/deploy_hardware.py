@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from reflex_envs.benchmarking import PolicySpecError, resolve_policy
 from reflex_envs.cli import check_extra, check_output
+from reflex_envs.envs.grasp_interface import N_JOINTS, encode_action
 from reflex_envs.evaluation import Policy, run_episode
 from reflex_envs.registration import HARDWARE_ENDPOINT
 from reflex_envs.sensors import PRESETS
@@ -55,9 +56,7 @@ class HoldThenLift:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         self._steps += 1
-        action = np.zeros(16, np.float32)
-        action[15] = 1.0 if self._steps > self.hold_steps else -1.0
-        return action, state
+        return encode_action(np.zeros(N_JOINTS), lift=self._steps > self.hold_steps), state
 
 
 def make_policy(name: str) -> Policy:
