@@ -16,7 +16,7 @@ from reflex_envs.control.reach import Reach
 from reflex_envs.control.tasks.angular_velocity_task import AngularVelocityTask
 from reflex_envs.control.tasks.linear_velocity_task import LinearVelocityTask
 from reflex_envs.control.tasks.posture_task import PostureTask
-from reflex_envs.control.tasks.site_velocity_task import set_targets
+from reflex_envs.control.tasks.site_velocity_task import clear_targets, set_targets
 from reflex_envs.sim.robot import FINGERTIPS, RobotInfo
 
 _NO_TWIST = np.zeros((2, 3))
@@ -84,7 +84,10 @@ class FingertipController:
         if linear.shape != (2, 3) or angular.shape != (2, 3) or len(angular_weights) != 2:
             raise ValueError("track needs (2, 3) velocities and two angular weights")
         set_targets(self.linear_tasks, linear)
-        set_targets(self.angular_tasks, angular)
+        if angular_world is None:
+            clear_targets(self.angular_tasks)
+        else:
+            set_targets(self.angular_tasks, angular)
         for task, weight in zip(self.angular_tasks, angular_weights, strict=True):
             task.weight = weight
         return self.qp.solve(q)

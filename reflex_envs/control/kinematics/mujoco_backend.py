@@ -47,6 +47,12 @@ class _PairSet:
     """Work buffer: [(p - c) x n, n] per witness point, shape (k, 2, 6)."""
     outer: np.ndarray
     """Work buffer: outer products (p - c) n^T per witness point, shape (k, 2, 3, 3)."""
+    arm: np.ndarray
+    """Work buffer: p - c per witness point, shape (k, 2, 3)."""
+    com: np.ndarray
+    """Work buffer: the tree's centre of mass c per witness point, shape (k, 2, 3)."""
+    side_rates: np.ndarray
+    """Work buffer: each witness point's signed n . J(p), shape (k, 2, nv)."""
 
 
 class MujocoKinematics:
@@ -162,16 +168,19 @@ class MujocoKinematics:
         # contracted with the Levi-Civita symbol in a single matrix product (two nonzero
         # terms per component, so the result is exactly the component-wise cross product).
         k = len(distance)
-        outer = pair_set.outer
-        np.multiply((pair_set.witness - data.subtree_com[pair_set.root])[:, :, :, None],
-                    normal[:, None, None, :], out=outer)  # fmt: skip
+        outer, arm, com = pair_set.outer, pair_set.arm, pair_set.com
+        np.take(data.subtree_com, pair_set.root, axis=0, out=com)
+        np.subtract(pair_set.witness, com, out=arm)
+        np.multiply(arm[:, :, :, None], normal[:, None, None, :], out=outer)
         lever = pair_set.lever
         lever[:, :, :3] = (outer.reshape(2 * k, 9) @ _LEVI_CIVITA_JK_I).reshape(k, 2, 3)
         lever[:, :, 3:] = normal[:, None]
         motion = data.cdof if self._dof_order is None else data.cdof[self._dof_order]
-        lever_motion = (lever.reshape(2 * k, 6) @ motion.T).reshape(k, 2, -1)
-        jacobian = np.einsum("pav,pav->pv", lever_motion, pair_set.signed_moves)
-        return PairDistances(distance, jacobian)
+        # n . J(p2) - n . J(p1), each side zero where no joint moves its geom.
+        sides = pair_set.side_rates
+        np.multiply((lever.reshape(2 * k, 6) @ motion.T).reshape(k, 2, -1),
+                    pair_set.signed_moves, out=sides)  # fmt: skip
+        return PairDistances(distance, sides[:, 0] + sides[:, 1])
 
     def _pair_set(self, pairs: Sequence[GeomPair]) -> _PairSet:
         try:
@@ -205,4 +214,7 @@ class MujocoKinematics:
             ),
             lever=np.zeros((len(pairs), 2, 6)),
             outer=np.zeros((len(pairs), 2, 3, 3)),
+            arm=np.zeros((len(pairs), 2, 3)),
+            com=np.zeros((len(pairs), 2, 3)),
+            side_rates=np.zeros((len(pairs), 2, len(self._joints))),
         )

@@ -68,6 +68,8 @@ class SiteVelocityTask(Task):
     def compute_residual(self, kinematics: Kinematics) -> Residual:
         if self._weight == 0.0:  # switched off: skip the Jacobian
             return _switched_off(kinematics.nv)
+        if self._weight == 1.0:  # unweighted: the same numbers without two products
+            return Residual(self.compute_jacobian(kinematics), self._target_world.copy())
         root_weight = math.sqrt(self._weight)
         return Residual(
             root_weight * self.compute_jacobian(kinematics), root_weight * self._target_world
@@ -88,3 +90,9 @@ def set_targets(tasks: Sequence[SiteVelocityTask], targets_world: np.ndarray) ->
         )
     for task, target in zip(tasks, targets, strict=True):
         task._target_world[:] = target
+
+
+def clear_targets(tasks: Sequence[SiteVelocityTask]) -> None:
+    """Set every task's target to zero velocity (no check needed)."""
+    for task in tasks:
+        task._target_world.fill(0.0)
