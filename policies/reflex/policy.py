@@ -305,4 +305,6 @@ class ReflexPolicy:
             linear = closing_twists(decision, pos, force, self.params)
             angular, weights = None, (0.0,) * len(pos)
         result = self.controller.track(obs["qpos"], linear, angular, weights)
-        return encode_action(np.clip(result.qdot / self._v_max, -1.0, 1.0), lift=False)
+        # min(max(.)) is np.clip's arithmetic without its dispatch (qdot is finite)
+        fraction = np.minimum(np.maximum(result.qdot / self._v_max, -1.0), 1.0)
+        return encode_action(fraction, lift=False)
