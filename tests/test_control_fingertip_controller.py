@@ -31,6 +31,24 @@ def test_track_follows_feasible_fingertip_twists(controller: FingertipController
     assert controller.robot.nq == len(JOINTS) and controller.model.nv == len(JOINTS)
 
 
+
+def test_track_without_angular_velocities_tracks_zero_rotation(
+    controller: FingertipController,
+) -> None:
+    """None clears the angular targets of an earlier call: with weight 1 the fingertip's
+    rotation is held, not the earlier twist repeated."""
+    kinematics = controller.kinematics
+    kinematics.update(Q_PALM_DOWN)
+    linear = np.array([[0.02, 0.0, 0.0], [0.02, 0.0, 0.0]])
+    controller.track(Q_PALM_DOWN, linear, np.full((2, 3), 0.3), angular_weights=(1.0, 1.0))
+    for weights in ((0.0, 0.0), (1.0, 1.0)):
+        result = controller.track(Q_PALM_DOWN, linear, None, angular_weights=weights)
+        assert result.success
+        for task in controller.angular_tasks:
+            np.testing.assert_array_equal(task.target_world, np.zeros(3))
+    jacobian = kinematics.site_jacobian("fingertip1")
+    np.testing.assert_allclose(jacobian[3:] @ result.qdot, np.zeros(3), atol=1e-4)
+
 def test_reach_step_moves_the_fingertip_centre_toward_the_target(
     controller: FingertipController,
 ) -> None:

@@ -77,6 +77,21 @@ def test_velocity_task_objective_is_its_weighted_least_squares(
     assert task.compute_objective(kinematics).value(qdot) == pytest.approx(cost - constant)
 
 
+
+def test_unit_weight_residual_is_the_jacobian_and_a_copy_of_the_target(
+    kinematics: MujocoKinematics,
+) -> None:
+    task = LinearVelocityTask("fingertip1", weight=1.0)
+    task.set_target(np.array([0.1, -0.2, 0.05]))
+    A, b = task.compute_residual(kinematics)
+    np.testing.assert_array_equal(A, task.compute_jacobian(kinematics))
+    np.testing.assert_array_equal(b, [0.1, -0.2, 0.05])
+    task.set_target(np.zeros(3))  # the residual keeps its own target
+    np.testing.assert_array_equal(b, [0.1, -0.2, 0.05])
+    task.weight = 4.0
+    A4, b4 = task.compute_residual(kinematics)
+    np.testing.assert_array_equal(A4, 2.0 * A)
+
 def test_switched_off_task_contributes_nothing(kinematics: MujocoKinematics) -> None:
     task = AngularVelocityTask("fingertip2", weight=0.0)
     task.set_target(np.ones(3))
