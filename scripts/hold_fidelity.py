@@ -54,10 +54,12 @@ class Setting:
     impratio: float
     solref: tuple[float, float] | None = None
     solimp: tuple[float, float, float] | None = None
+    margin: tuple[float] | None = None
+    """[m] fingertip geom margin: contacts are made (and push) from this distance on."""
 
     @property
     def tip_contact(self) -> str:
-        values = (("solref", self.solref), ("solimp", self.solimp))
+        values = (("solref", self.solref), ("solimp", self.solimp), ("margin", self.margin))
         parts = [f"{key}={':'.join(f'{v:g}' for v in value)}" for key, value in values if value]
         return ",".join(parts) or "default"
 
@@ -71,10 +73,12 @@ class Setting:
             geom = model.geom(name).id
             model.geom_solref[geom] = self.solref or mjcf.geom_solref[geom]
             model.geom_solimp[geom, :3] = self.solimp or mjcf.geom_solimp[geom, :3]
+            model.geom_margin[geom] = self.margin[0] if self.margin else mjcf.geom_margin[geom]
 
 
-def parse_tip_contact(text: str) -> tuple[tuple | None, tuple | None]:
-    """``default`` or ``solref=TC:DR[,solimp=DMIN:DMAX:WIDTH]`` -> (solref, solimp)."""
+def parse_tip_contact(text: str) -> tuple[tuple | None, tuple | None, tuple | None]:
+    """``default`` or ``solref=TC:DR,solimp=DMIN:DMAX:WIDTH,margin=M`` (any of the three) ->
+    (solref, solimp, margin)."""
     values: dict[str, tuple[float, ...]] = {}
     if text != "default":
         for part in text.split(","):
@@ -83,9 +87,11 @@ def parse_tip_contact(text: str) -> tuple[tuple | None, tuple | None]:
                 values[key] = tuple(float(v) for v in numbers.split(":"))
             except ValueError:
                 raise ValueError(f"--tip-contact {text!r}: {part!r} is not KEY=N:N") from None
-            if (key, len(values[key])) not in (("solref", 2), ("solimp", 3)):
-                raise ValueError(f"--tip-contact {text!r}: want solref=TC:DR, solimp=DMIN:DMAX:W")
-    return values.get("solref"), values.get("solimp")
+            if (key, len(values[key])) not in (("solref", 2), ("solimp", 3), ("margin", 1)):
+                raise ValueError(
+                    f"--tip-contact {text!r}: want solref=TC:DR, solimp=DMIN:DMAX:W or margin=M"
+                )
+    return values.get("solref"), values.get("solimp"), values.get("margin")
 
 
 def configure(setting: Setting) -> None:
@@ -99,6 +105,8 @@ def configure(setting: Setting) -> None:
                 built.geom(name).solref = list(setting.solref)
             if setting.solimp:
                 built.geom(name).solimp = [*setting.solimp, 0.5, 2.0]
+            if setting.margin:
+                built.geom(name).margin = setting.margin[0]
         return built
 
     grasp_module.robot_scene_spec = spec
@@ -189,6 +197,11 @@ def measure(setting: Setting, run: Run) -> dict:
     outcome["grasp_angle_at_lift_deg_median"] = _median(
         [i.get("grasp_angle_at_lift_deg") for i in infos])
     outcome["hold_slip_mm_median"] = _median([i.get("hold_slip_mm") for i in infos])
+    outcome["per_seed"] = [
+        [seed, bool(i.get("is_success")), i.get("disturbance_survived"),
+         i.get("grasp_angle_at_lift_deg")]
+        for seed, i in zip(run.seeds, infos, strict=True)
+    ]  # fmt: skip
     return {
         "env": run.env_id,
         "policy": run.policy,
@@ -269,7 +282,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--noslip", default="3", help="noslip_iterations values")
     parser.add_argument("--impratio", default="10", help="impratio values")
     parser.add_argument("--tip-contact", nargs="+", default=["default"],
-                        help="fingertip contact variants: default or solref=T:D[,solimp=A:B:W]")
+                        help="fingertip variants: default or solref=T:D,solimp=A:B:W,margin=M")
     parser.add_argument("--env", default="ReflexEnvs/Grasp-v0", help="a Grasp env id")
     parser.add_argument("--policy", default="cfgd", help="a policy name of the benchmark")
     parser.add_argument("--episodes", type=int, default=10, help="seeds per setting")

@@ -156,7 +156,8 @@ def flicker_summary(trace: dict[str, np.ndarray], dt: float, above: float = 0.0)
     ``dt``: the substep [s]. Counts flickers between substeps pressing harder than ``above``
     [N]; splits them and the pressing substeps into sliding and static (the substep before,
     :data:`SLIDING_SPEED`) and by episode label prefix (the part before ``:``, e.g. the object
-    family). Per flicker: whether any contact was generated at it, the deepest contact
+    family); the contact distance of static pressing substeps [um] (how deep a contact rests).
+    Per flicker: whether any contact was generated at it, the deepest contact
     distance before it [um], the fingertip-object distance at it [um], the normal impulse it
     lacks (the force of the substep before times ``dt``) [mN s] and the ratio of the normal
     impulse over the :data:`WINDOW` window around it to that of the force before held (1: the
@@ -200,6 +201,8 @@ def flicker_summary(trace: dict[str, np.ndarray], dt: float, above: float = 0.0)
         "losses_by_length_1_to_10_substeps": [int(n) for n in lengths],
         "flickers_with_a_contact": int((gaps & (trace["contacts"] > 0)).sum()),
         "depth_before_um_p10_50_90": _quantiles(trace["depth"][before], 1e6),
+        "depth_static_um_p10_50_90": _quantiles(
+            trace["depth"][moving & (trace["sliding"] <= SLIDING_SPEED)], 1e6),
         "separation_um_p10_50_90": _quantiles(trace["separation"][gaps], 1e6),
         "sliding_before_mm_s_p10_50_90": _quantiles(slide_before[gaps], 1e3),
         "impulse_lost_mNs_p10_50_90": _quantiles(held * dt, 1e3),
