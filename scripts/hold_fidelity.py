@@ -199,7 +199,7 @@ def measure(setting: Setting, run: Run) -> dict:
     outcome["hold_slip_mm_median"] = _median([i.get("hold_slip_mm") for i in infos])
     outcome["per_seed"] = [
         [seed, bool(i.get("is_success")), i.get("disturbance_survived"),
-         i.get("grasp_angle_at_lift_deg")]
+         _median([i.get("grasp_angle_at_lift_deg")])]  # None without a lift
         for seed, i in zip(run.seeds, infos, strict=True)
     ]  # fmt: skip
     return {
