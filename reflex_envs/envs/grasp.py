@@ -264,12 +264,13 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self._lift_metrics: dict[str, Any] = {}
         self._object_start = self._object_pos().copy()
         ideal = ideal_reading(self.model, self.data, self.robot)
-        self._true_angle = self._true_mean_angle(ideal)
+        true_contact = in_contact(ideal.prob)
+        self._true_angle = self._true_mean_angle(ideal, true_contact)
         self._last_touch = (float("nan"), -np.inf)  # last true angle with both contacts, time
         self._reading = self.sensor(ideal, 0.0)
         self._obs = grasp_observation(self.data, self.robot, self._reading)
         self._qp_status = "ok"
-        return self._obs, self._info(ideal)
+        return self._obs, self._info(true_contact)
 
     def _pregrasp_configuration(self, setup: EpisodeSetup) -> np.ndarray:
         """Reach (eq. 9 through the QP) from home to the pre-closure configuration.
@@ -339,9 +340,10 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
 
         c = self.config
         true_contact = in_contact(ideal.prob)
-        angle = self._true_mean_angle(ideal)
+        touching = true_contact.tolist()
+        angle = self._true_mean_angle(ideal, true_contact)
         rewards = {
-            "reward_contact": c.reward_contact * float(true_contact.sum()),
+            "reward_contact": c.reward_contact * float(sum(touching)),
             "reward_angle": 0.0,
             "reward_success": 0.0,
             "reward_knocked": 0.0,
@@ -364,7 +366,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             rewards["reward_knocked"] = c.reward_knocked
         elif self._lift is None and self.data.time >= self.max_episode_seconds - 1e-9:
             truncated = True  # a lift test asked for in time runs to its end
-        info = self._info(ideal)
+        info = self._info(true_contact)
         info.update(rewards)
         info["knocked_away"] = bool(knocked)
         if terminated or truncated:
@@ -414,22 +416,23 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         offset = self._object_pos() - self._object_start
         return math.sqrt(offset.dot(offset))  # np.linalg.norm's arithmetic, less dispatch
 
-    def _true_mean_angle(self, ideal: TactileReading) -> float:
-        """Mean of phi_1, phi_2 [rad] from the true contacts; NaN unless both fingertips touch."""
-        if not in_contact(ideal.prob).all():
+    def _true_mean_angle(self, ideal: TactileReading, true_contact: np.ndarray) -> float:
+        """Mean of phi_1, phi_2 [rad] from the true contacts (``true_contact``: in_contact of
+        the reading); NaN unless both fingertips touch."""
+        if not all(true_contact.tolist()):
             return float("nan")
         points, normals = contacts_in_world(self.data, self.robot, ideal.point)
         return float(grasp_angles(points, normals).mean())
 
-    def _info(self, ideal: TactileReading) -> dict[str, Any]:
+    def _info(self, true_contact: np.ndarray) -> dict[str, Any]:
+        """The step's info; ``true_contact``: per fingertip, truly touching (bool (2,))."""
         adr = self._object_qpos_adr
+        angle = self._true_angle
         return {
             "object_pos": self.data.qpos[adr : adr + 3].copy(),
             "object_quat": self.data.qpos[adr + 3 : adr + 7].copy(),
-            "true_contact": in_contact(ideal.prob),
-            "true_grasp_angle_deg": (
-                float(np.rad2deg(self._true_angle)) if np.isfinite(self._true_angle) else None
-            ),
+            "true_contact": true_contact,
+            "true_grasp_angle_deg": math.degrees(angle) if math.isfinite(angle) else None,
             "lifting": self._lift is not None,
             "lift_phase": None if self._lift is None else self._lift.phase,
             "qp_status": self._qp_status,

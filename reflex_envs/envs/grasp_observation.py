@@ -55,8 +55,18 @@ def _layout(n_joints: int) -> tuple[tuple[str, int, int, tuple[int, ...]], ...]:
 
 
 _LAYOUT = _layout(N_JOINTS)
-_SLICES = {key: (start, stop, shape) for key, start, stop, shape in _LAYOUT}
 _SIZE = _LAYOUT[-1][2]
+_SLICES = {key: slice(start, stop) for key, start, stop, _ in _LAYOUT}
+_VIEWS = tuple(
+    (key, slice(start, stop), shape if len(shape) > 1 else None)
+    for key, start, stop, shape in _LAYOUT
+)
+"""(key, span in the flat buffer, shape or None for a vector) in the space's key order."""
+_QPOS, _QVEL, _TIP_POS = _SLICES["qpos"], _SLICES["qvel"], _SLICES["fingertip_pos"]
+_QUAT = tuple(slice(_SLICES["fingertip_quat"].start + 4 * k, _SLICES["fingertip_quat"].start
+                    + 4 * (k + 1)) for k in range(2))  # fmt: skip
+_PROB, _POINT, _FORCE = _SLICES["tactile_prob"], _SLICES["tactile_point"], _SLICES["tactile_force"]
+_CONTACT_POINT, _CONTACT_NORMAL = _SLICES["contact_point"], _SLICES["contact_normal"]
 
 
 def grasp_observation(
@@ -69,19 +79,24 @@ def grasp_observation(
     """
     ids = robot.fingertip_site_ids
     flat = np.empty(_SIZE)
-    view = {key: flat[a:b].reshape(shape) for key, (a, b, shape) in _SLICES.items()}
-    view["qpos"][:] = data.qpos[robot.qpos_adr]
-    view["qvel"][:] = data.qvel[robot.dof_adr]
-    view["fingertip_pos"][:] = data.site_xpos[ids]
-    quat = view["fingertip_quat"]
-    for k, site in enumerate(ids):
-        mujoco.mju_mat2Quat(quat[k], data.site_xmat[site])
-    view["tactile_prob"][:] = reading.prob
-    view["tactile_point"][:] = reading.point
+    flat[_QPOS] = data.qpos[robot.qpos_adr]
+    flat[_QVEL] = data.qvel[robot.dof_adr]
+    flat[_TIP_POS] = data.site_xpos[ids].ravel()
+    site_xmat = data.site_xmat
+    for quat, site in zip(_QUAT, ids.tolist(), strict=True):
+        mujoco.mju_mat2Quat(flat[quat], site_xmat[site])
+    flat[_PROB] = reading.prob
+    flat[_POINT] = reading.point.ravel()
     # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
-    np.minimum(np.maximum(reading.force, -FORCE_RANGE), FORCE_RANGE, out=view["tactile_force"])
-    view["contact_point"][:], view["contact_normal"][:] = contacts_in_world(
-        data, robot, reading.point
-    )
+    np.minimum(np.maximum(reading.force.ravel(), -FORCE_RANGE), FORCE_RANGE, out=flat[_FORCE])
+    if reading.point.any():  # contacts_in_world gives zeros without a contact point
+        points, normals = contacts_in_world(data, robot, reading.point)
+        flat[_CONTACT_POINT] = points.ravel()
+        flat[_CONTACT_NORMAL] = normals.ravel()
+    else:
+        flat[_CONTACT_POINT.start : _CONTACT_NORMAL.stop] = 0.0
     flat32 = flat.astype(np.float32)
-    return {key: flat32[a:b].reshape(shape) for key, (a, b, shape) in _SLICES.items()}
+    return {
+        key: flat32[span] if shape is None else flat32[span].reshape(shape)
+        for key, span, shape in _VIEWS
+    }

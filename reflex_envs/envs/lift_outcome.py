@@ -76,9 +76,10 @@ class LiftRun:
         c = self.config
         raised = object_pos[2] - rest_z >= c.success_height
         seg = tips[1] - tips[0]
-        s = np.clip(np.dot(object_pos - tips[0], seg) / np.dot(seg, seg), 0.0, 1.0)
-        return bool(raised and np.linalg.norm(object_pos - (tips[0] + s * seg))
-                    <= c.success_between_tips)  # fmt: skip
+        # min/max: np.clip's value; sqrt(v.dot(v)): np.linalg.norm's arithmetic, less dispatch
+        s = min(max(float(np.dot(object_pos - tips[0], seg) / np.dot(seg, seg)), 0.0), 1.0)
+        offset = object_pos - (tips[0] + s * seg)
+        return bool(raised and math.sqrt(offset.dot(offset)) <= c.success_between_tips)
 
     def observe(
         self, object_pos: np.ndarray, object_quat: np.ndarray, tips: np.ndarray, rest_z: float
@@ -87,7 +88,7 @@ class LiftRun:
         centres (2, 3) [m] and the object's resting height [m]."""
         held = self.held(object_pos, tips, rest_z)
         phase, nxt = self._phase, self.test.phase()
-        rel = object_pos - tips.mean(axis=0)
+        rel = object_pos - (tips[0] + tips[1]) / 2.0  # = tips.mean(axis=0)
         if phase == "raise" and nxt == "hold":
             self._hold_start = rel
         elif phase == "hold" and nxt != "hold":

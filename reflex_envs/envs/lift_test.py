@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from bisect import bisect_right
+from itertools import accumulate
+
 import numpy as np
 
 from reflex_envs.envs.disturbance import ShakeScript, check_disturbance
@@ -61,7 +64,8 @@ class LiftTest:
         self.config = config
         self.dt = dt
         self.phases = lift_phases(config, dt, disturbance)
-        self._starts = np.cumsum([0] + [n for _, n in self.phases])
+        self._starts = list(accumulate((n for _, n in self.phases), initial=0))
+        """First step of each phase, then the total (plain ints)."""
         self.step = 0
         """Control steps of the test run so far."""
         self._shake = ShakeScript(config, dt)
@@ -69,14 +73,14 @@ class LiftTest:
     @property
     def total_steps(self) -> int:
         """Control steps of the whole test (the wrench ramps at their longest)."""
-        return int(self._starts[-1])
+        return self._starts[-1]
 
     @property
     def done(self) -> bool:
         return self.step >= self.total_steps
 
     def _index(self) -> int:
-        return int(np.searchsorted(self._starts, self.step, side="right")) - 1
+        return bisect_right(self._starts, self.step) - 1  # = np.searchsorted(side="right")
 
     def phase(self) -> str:
         """The phase of the coming step ("done" after the last)."""
@@ -84,12 +88,12 @@ class LiftTest:
 
     def phase_step(self) -> int:
         """The coming step's index within its phase (0 first)."""
-        return self.step - int(self._starts[self._index()])
+        return self.step - self._starts[self._index()]
 
     def end_phase(self) -> None:
         """Skip the rest of the current phase (a wrench ramp whose object slipped)."""
         if not self.done:
-            self.step = int(self._starts[self._index() + 1])
+            self.step = self._starts[self._index() + 1]
 
     def fingertip_twists(
         self, fingertip_pos: np.ndarray, normal_force: np.ndarray
@@ -101,7 +105,7 @@ class LiftTest:
         inward = fingertip_pos[::-1] - fingertip_pos
         inward /= np.linalg.norm(inward, axis=1, keepdims=True)
         error = c.lift_grip_force - np.asarray(normal_force, dtype=float)
-        speed = np.clip(c.lift_grip_gain * error, -c.squeeze_speed, c.squeeze_speed)
+        speed = np.minimum(np.maximum(c.lift_grip_gain * error, -c.squeeze_speed), c.squeeze_speed)
         linear = speed[:, None] * inward
         angular = np.zeros((2, 3))
         weights = (0.0, 0.0)

@@ -16,11 +16,11 @@ MAX_LOGIT_STD = 10.0
 already close to a coin flip whatever the force)."""
 
 
-def _without_rows(reading: TactileReading, lost: np.ndarray) -> TactileReading:
-    """A new reading with the rows where ``lost`` (bool (2,)) set to no contact (all zeros)."""
-    if not np.logical_or.reduce(lost):  # = lost.any(), less dispatch
+def _without_rows(reading: TactileReading, lost: list[bool]) -> TactileReading:
+    """A new reading with the rows where ``lost`` (2 bools) set to no contact (all zeros)."""
+    if not any(lost):
         return reading
-    keep = ~lost
+    keep = ~np.array(lost)
     return TactileReading(
         prob=reading.prob * keep,
         point=reading.point * keep[:, None],
@@ -54,9 +54,10 @@ class _MinForceStage:
         pass
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
-        if not reading.point.any() and self._newtons > 0.0:  # every normal force is 0: all lost
+        newtons = self._newtons
+        if newtons > 0.0 and not any(reading.point.ravel().tolist()):  # every normal force 0
             return TactileReading(reading.prob * 0.0, reading.point * 0.0, reading.force * 0.0)
-        return _without_rows(reading, reading.normal_force < self._newtons)
+        return _without_rows(reading, [f < newtons for f in reading.normal_forces()])
 
 
 @dataclass(frozen=True)
@@ -94,16 +95,21 @@ class _ContactProbabilityStage:
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         spec = self._spec
-        has_contact = reading.has_contact
-        if not np.logical_or.reduce(has_contact):  # prob 0 everywhere; the same draws
+        has_contact = reading.contact_rows()
+        if not any(has_contact):  # prob 0 everywhere; the same draws
             if spec.logit_std > 0.0:
                 self._rng.normal(0.0, spec.logit_std, N_FINGERTIPS)
             return TactileReading(np.zeros(N_FINGERTIPS), reading.point, reading.force)
-        logit = (reading.normal_force - spec.force_50_newton) / spec.width_newton
+        # Plain floats for the elementwise arithmetic (IEEE: the values numpy gives).
+        f50, width = spec.force_50_newton, spec.width_newton
+        logit = [(f - f50) / width for f in reading.normal_forces()]
         if spec.logit_std > 0.0:
-            logit = logit + self._rng.normal(0.0, spec.logit_std, N_FINGERTIPS)
-        prob = 0.5 * (1.0 + np.tanh(0.5 * logit))  # the logistic function, overflow-free
-        return TactileReading(prob * has_contact, reading.point, reading.force)
+            noise = self._rng.normal(0.0, spec.logit_std, N_FINGERTIPS).tolist()
+            logit = [a + b for a, b in zip(logit, noise, strict=True)]
+        tanh = np.tanh(np.array([0.5 * a for a in logit])).tolist()
+        # the logistic function, overflow-free; 0 without a contact point
+        prob = [0.5 * (1.0 + h) * c for h, c in zip(tanh, has_contact, strict=True)]
+        return TactileReading(np.array(prob), reading.point, reading.force)
 
 
 @dataclass(frozen=True)
@@ -142,10 +148,11 @@ class _FalsePositiveStage:
         # One draw of 3 x 2 doubles is the stream of random(2), uniform(2), uniform(2), and
         # low + (high - low) * u is how Generator.uniform maps each double.
         u = self._rng.random(3 * N_FINGERTIPS)
-        candidate = u[:N_FINGERTIPS] < self._spec.rate
-        if not np.logical_or.reduce(candidate):
+        rate = self._spec.rate
+        candidate = [x < rate for x in u[:N_FINGERTIPS].tolist()]
+        if not any(candidate):
             return reading
-        ghost = candidate & ~reading.has_contact
+        ghost = np.array(candidate) & ~reading.has_contact
         if not np.logical_or.reduce(ghost):
             return reading
         (theta_low, theta_high), (phi_low, phi_high) = THETA_RANGE_RAD, PHI_RANGE_RAD
@@ -182,4 +189,5 @@ class _DropoutStage:
         self._rng = rng
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
-        return _without_rows(reading, self._rng.random(N_FINGERTIPS) < self._p)
+        p = self._p
+        return _without_rows(reading, [x < p for x in self._rng.random(N_FINGERTIPS).tolist()])

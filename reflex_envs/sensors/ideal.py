@@ -33,16 +33,14 @@ def ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info: Fingertips) 
     frame (the site's orientation); ``prob`` is 1 where the summed normal force is positive,
     else 0. The work is proportional to the number of contacts.
     """
-    reading = TactileReading.no_contact()
     if data.ncon == 0:
-        return reading
+        return TactileReading.no_contact()
     contacts = data.contact
-    geoms = contacts.geom
-    tip_geoms = [int(g) for g in info.fingertip_geom_ids]
-    on_tip = geoms == tip_geoms[0]
-    for geom in tip_geoms[1:]:
-        on_tip |= geoms == geom
-    touching = np.flatnonzero(np.logical_or.reduce(on_tip, axis=1)).tolist()
+    tip_geoms = info.fingertip_geom_ids.tolist()
+    # Plain ints: for the few contacts of a step, faster than numpy's comparisons.
+    pairs = contacts.geom.tolist()
+    touching = [i for i, (g1, g2) in enumerate(pairs) if g1 in tip_geoms or g2 in tip_geoms]
+    reading = TactileReading.no_contact()
     if not touching:  # no contact involves a fingertip
         return reading
     frames = contacts.frame
@@ -52,7 +50,7 @@ def ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info: Fingertips) 
     normal_total = [0.0] * N_FINGERTIPS
     wrench = np.zeros(6)
     for i in touching:
-        geom1, geom2 = geoms[i].tolist()
+        geom1, geom2 = pairs[i]
         mujoco.mj_contactForce(model, data, i, wrench)
         normal = float(wrench[0])
         if normal <= 0.0:

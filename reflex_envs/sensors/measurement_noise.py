@@ -43,7 +43,7 @@ class _LocationNoiseStage:
         # One draw of 4 x 2 normals is the stream of standard_normal((2, 3)), normal(0, std, 2);
         # loc + scale * z is how Generator.normal maps each one.
         z = self._rng.standard_normal(4 * N_FINGERTIPS)
-        if not reading.point.any():  # no contact point: nothing to move
+        if not any(reading.point.ravel().tolist()):  # no contact point: nothing to move
             return reading
         gauss = z[: 3 * N_FINGERTIPS].reshape(N_FINGERTIPS, 3)
         angle = 0.0 + self._std_rad * z[3 * N_FINGERTIPS :]

@@ -48,7 +48,11 @@ class TactileReading:
     @property
     def has_contact(self) -> np.ndarray:
         """Whether each fingertip reports a contact location, bool (2,)."""
-        return np.logical_or.reduce(self.point != 0.0, axis=1)  # = .any(axis=1), less dispatch
+        return np.array(self.contact_rows())
+
+    def contact_rows(self) -> list[bool]:
+        """:attr:`has_contact` as plain bools (row != 0 anywhere; NaN counts as nonzero)."""
+        return [any(row) for row in self.point.tolist()]
 
     @property
     def normal_force(self) -> np.ndarray:
@@ -56,6 +60,10 @@ class TactileReading:
 
         Positive when the fingertip is pressed; 0 where there is no contact point.
         """
+        return np.array(self.normal_forces())
+
+    def normal_forces(self) -> list[float]:
+        """:attr:`normal_force` as plain floats [N]."""
         # Plain floats: for two 3-vectors this is several times faster than numpy calls.
         values = []
         for (fx, fy, fz), (px, py, pz) in zip(
@@ -63,7 +71,7 @@ class TactileReading:
         ):
             norm = math.sqrt(px * px + py * py + pz * pz)
             values.append(-(fx * px + fy * py + fz * pz) / norm if norm > 0.0 else 0.0)
-        return np.array(values)
+        return values
 
     def copy(self) -> TactileReading:
         """A deep copy (new arrays)."""
