@@ -6,6 +6,8 @@ simulator only through the fingertip poses, forward kinematics of ``qpos`` in ``
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -26,10 +28,18 @@ def contacts_in_world(
         return np.zeros((2, 3)), np.zeros((2, 3))
     ids = robot.fingertip_site_ids
     rot = data.site_xmat[ids].reshape(2, 3, 3)
-    offset = np.einsum("kij,kj->ki", rot, point_local)
-    length = np.sqrt((offset * offset).sum(axis=1, keepdims=True))  # = np.linalg.norm
-    normal = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
-    return np.where(length > 0, data.site_xpos[ids] + offset, 0.0), normal
+    offset = np.einsum("kij,kj->ki", rot, point_local).tolist()  # einsum: its summation order
+    # Plain floats: np.linalg.norm's sequential sum and numpy's elementwise IEEE arithmetic.
+    points, normals = [], []
+    for (x, y, z), centre in zip(offset, data.site_xpos[ids].tolist(), strict=True):
+        length = math.sqrt((x * x + y * y) + z * z)
+        if length > 0.0:
+            points.append([centre[0] + x, centre[1] + y, centre[2] + z])
+            normals.append([x / length, y / length, z / length])
+        else:
+            points.append([0.0, 0.0, 0.0])
+            normals.append([0.0, 0.0, 0.0])
+    return np.array(points), np.array(normals)
 
 
 def _layout(n_joints: int) -> tuple[tuple[str, int, int, tuple[int, ...]], ...]:

@@ -38,7 +38,7 @@ def validate_action(action: object, space: spaces.Box) -> np.ndarray:
     if a.shape != space.shape:
         raise ValueError(f"action must have shape {space.shape}, got {a.shape}")
     finite = np.isfinite(a)
-    if not finite.all():
+    if not np.logical_and.reduce(finite, axis=None):  # = finite.all(), less dispatch
         where = [tuple(int(i) for i in idx) for idx in np.argwhere(~finite)[:5]]
         raise ValueError(f"action contains NaN or inf at index {', '.join(map(str, where))}")
     return np.minimum(np.maximum(a, space.low), space.high)  # np.clip, without its dispatch

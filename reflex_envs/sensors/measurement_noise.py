@@ -12,6 +12,11 @@ from reflex_envs.sensors.reading import FORCE_RANGE, N_FINGERTIPS, TactileReadin
 from reflex_envs.sensors.stage import Stage
 
 
+def _divide(a: float, b: float) -> float:
+    """a / b as numpy divides (inf or NaN, with its warning, for b == 0)."""
+    return a / b if b != 0.0 else float(np.divide(a, b))
+
+
 @dataclass(frozen=True)
 class LocationNoise:
     """Angular error of the contact location on the sphere, std ``std_rad`` [rad].
@@ -47,15 +52,30 @@ class _LocationNoiseStage:
             return reading
         gauss = z[: 3 * N_FINGERTIPS].reshape(N_FINGERTIPS, 3)
         angle = 0.0 + self._std_rad * z[3 * N_FINGERTIPS :]
+        cos, sin = np.cos(angle).tolist(), np.sin(angle).tolist()
+        # Plain floats between the reductions (elementwise IEEE arithmetic: numpy's values);
+        # the dot products stay np.einsum calls for their summation order.
         point = reading.point
-        radius = np.sqrt(np.einsum("ij,ij->i", point, point))
-        u = point / np.where(radius > 0.0, radius, 1.0)[:, None]  # zero rows stay zero
+        radius = [math.sqrt(x) for x in np.einsum("ij,ij->i", point, point).tolist()]
+        u = [  # zero rows stay zero
+            [c / (r if r > 0.0 else 1.0) for c in row]
+            for row, r in zip(point.tolist(), radius, strict=True)
+        ]
         # An isotropic vector projected on the tangent plane gives a uniform tangent direction.
-        tangent = gauss - np.einsum("ij,ij->i", gauss, u)[:, None] * u
-        tangent_norm = np.sqrt(np.einsum("ij,ij->i", tangent, tangent))
-        rotated = (radius * np.cos(angle))[:, None] * u + (radius * np.sin(angle) / tangent_norm)[
-            :, None
-        ] * tangent
+        along = np.einsum("ij,ij->i", gauss, np.array(u)).tolist()
+        tangent = [
+            [g - a * c for g, c in zip(g_row, u_row, strict=True)]
+            for g_row, a, u_row in zip(gauss.tolist(), along, u, strict=True)
+        ]
+        t_array = np.array(tangent)
+        tangent_norm = [math.sqrt(x) for x in np.einsum("ij,ij->i", t_array, t_array).tolist()]
+        rotated = np.array(
+            [
+                [(r * c) * uc + _divide(r * s, n) * tc for uc, tc in zip(u_row, t_row, strict=True)]
+                for r, c, s, n, u_row, t_row in zip(radius, cos, sin, tangent_norm, u, tangent,
+                                                    strict=True)  # fmt: skip
+            ]
+        )
         return TactileReading(reading.prob, rotated, reading.force)
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -48,8 +50,9 @@ def step_joint_velocity(
     mujoco.mj_forward(model, data)  # positions, contacts and forces of the final state
     if bad_qacc.number != bad_before:
         raise PhysicsDiverged(f"unstable simulation (bad acceleration) at t = {data.time:.3f} s")
-    speed = np.abs(data.qvel).max()  # NaN or inf when any velocity is
-    if not (np.isfinite(data.qpos).all() and np.isfinite(speed)):
+    # The ufuncs' reductions: ndarray.max() and .all() without their Python dispatch.
+    speed = float(np.maximum.reduce(np.abs(data.qvel)))  # NaN or inf when any velocity is
+    if not (np.logical_and.reduce(np.isfinite(data.qpos)) and math.isfinite(speed)):
         raise PhysicsDiverged(f"non-finite state at t = {data.time:.3f} s")
     if speed > _MAX_SPEED:
         raise PhysicsDiverged(f"velocity {speed:.3g} above {_MAX_SPEED} at t = {data.time:.3f} s")
