@@ -22,6 +22,7 @@ share one code path. :func:`wrap` builds a stack from JSON-friendly :class:`Wrap
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol, SupportsFloat
@@ -69,13 +70,24 @@ def pinch_frames(fingertip_pos: np.ndarray) -> np.ndarray:
     """
     tips = np.asarray(fingertip_pos, dtype=float)
     axis = tips[1] - tips[0]
-    axis /= np.linalg.norm(axis)
+    axis /= _norm(axis)
     up = np.array([0.0, 0.0, 1.0]) - axis[2] * axis
-    if np.linalg.norm(up) < 1e-6:
+    if _norm(up) < 1e-6:
         up = np.array([1.0, 0.0, 0.0]) - axis[0] * axis
-    up /= np.linalg.norm(up)
-    lateral = np.cross(up, axis)
-    return np.stack([np.stack([axis, lateral, up]), np.stack([-axis, lateral, up])])
+    up /= _norm(up)
+    (ux, uy, uz), (ax, ay, az) = up.tolist(), axis.tolist()
+    lateral = [uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax]  # np.cross(up, axis)
+    return np.array([[axis, lateral, up], [-axis, lateral, up]])
+
+
+def _norm(v: np.ndarray) -> float:
+    """np.linalg.norm of a vector (its arithmetic: sqrt of v.dot(v)), without its dispatch."""
+    return math.sqrt(v.dot(v))
+
+
+def _clip_unit(x: np.ndarray) -> np.ndarray:
+    """np.clip(x, -1, 1) (the same values), without its Python dispatch."""
+    return np.minimum(np.maximum(x, -1.0), 1.0)
 
 
 class FingertipVelocityMap:
@@ -118,7 +130,7 @@ class FingertipVelocityMap:
 
     def fingertip_velocity(self, observation: Observation, action: np.ndarray) -> np.ndarray:
         """Desired fingertip linear velocities [m/s], world frame, shape (2, 3)."""
-        a = np.clip(np.asarray(action, dtype=float)[:6], -1.0, 1.0).reshape(2, 3) * self.speed
+        a = _clip_unit(np.asarray(action, dtype=float)[:6]).reshape(2, 3) * self.speed
         if self.frame == "world":
             return a
         return np.einsum("kij,ki->kj", pinch_frames(observation["fingertip_pos"]), a)
@@ -130,7 +142,7 @@ class FingertipVelocityMap:
         )
         self.last_status = result.status
         inner = np.empty(N_JOINTS + 1, dtype=np.float32)
-        inner[:LIFT_INDEX] = np.clip(result.qdot / self._v_max, -1.0, 1.0)
+        inner[:LIFT_INDEX] = _clip_unit(result.qdot / self._v_max)
         inner[LIFT_INDEX] = a[6]
         return inner
 
@@ -161,7 +173,11 @@ class AutoLiftMap:
 
     def __call__(self, observation: Observation, action: np.ndarray) -> np.ndarray:
         lift = lift_criterion(observation, self.max_angle_deg, self.min_prob)
-        return np.append(np.asarray(action, dtype=np.float32), np.float32(1.0 if lift else -1.0))
+        action = np.asarray(action, dtype=np.float32)
+        inner = np.empty(action.size + 1, dtype=np.float32)  # np.append, without its dispatch
+        inner[:-1] = action.ravel()
+        inner[-1] = 1.0 if lift else -1.0
+        return inner
 
 
 class ActionMapWrapper(gym.Wrapper):
@@ -272,7 +288,7 @@ class ClosingReward(gym.Wrapper):
     def gap(observation: Observation) -> float:
         """Distance between the fingertip centres [m]."""
         tips = np.asarray(observation["fingertip_pos"], dtype=float)
-        return float(np.linalg.norm(tips[1] - tips[0]))
+        return _norm(tips[1] - tips[0])
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
