@@ -283,12 +283,14 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         q = home_configuration(self.config)
         above = setup.reach_target.copy()
         above[2] = max(above[2], setup.position[2] + setup.obj.rest_height + c.palm_clearance)
+        q_min, q_max = self.robot.q_min, self.robot.q_max
         for waypoint in (above, setup.reach_target):
             for _ in range(c.reach_max_steps):
                 result = self.controller.reach_step(q, waypoint, PALM_DOWN)
-                q = np.clip(q + result.qdot * c.reach_step, self.robot.q_min, self.robot.q_max)
-                centre = self.controller.reach.fingertip_centre(q)
-                if np.linalg.norm(centre - waypoint) < c.reach_tolerance:
+                # np.clip's and np.linalg.norm's values, without their Python dispatch
+                q = np.minimum(np.maximum(q + result.qdot * c.reach_step, q_min), q_max)
+                offset = self.controller.reach.fingertip_centre(q) - waypoint
+                if math.sqrt(offset.dot(offset)) < c.reach_tolerance:
                     break
         return q
 

@@ -75,6 +75,10 @@ def parse_args(argv: list[str] | None = None):
     parser.add_argument("--qp-calls", type=int, default=3000, help="QP / mink calls per round")
     parser.add_argument("--vector-steps", type=int, default=1000, help="vector env steps")
     parser.add_argument(
+        "--train-timesteps", type=int, default=4096,
+        help="agent steps of the shipped ppo_grasp recipe's training run; 0 skips it",
+    )  # fmt: skip
+    parser.add_argument(
         "--hardware-seconds", type=float, default=60.0,
         help="loopback run of the hardware protocol at 200 Hz [s]; 0 skips it",
     )  # fmt: skip
@@ -84,6 +88,8 @@ def parse_args(argv: list[str] | None = None):
     check_output(parser, "--json", args.json)
     if args.hardware_seconds > 0:
         check_extra(parser, "hardware", "zmq", "msgspec", purpose="--hardware-seconds > 0")
+    if args.train_timesteps > 0:
+        check_extra(parser, "rl", "stable_baselines3", "torch", purpose="--train-timesteps > 0")
     return args
 
 
@@ -297,6 +303,52 @@ def vector_envs(figures: Figures, steps: int, seed: int) -> None:
                 elapsed / (2 * steps) / 1e3, "us", "grasp_single_env_step_us")  # fmt: skip
 
 
+RECIPE = "ppo_grasp"
+"""The shipped model whose training command the throughput figures rerun."""
+
+
+def recipe_stack(figures: Figures, steps: int, seed: int) -> None:
+    """The recipe's env stack (its wrappers on Grasp-v0) in one process: random agent actions,
+    fast-forwarded lifts and resets included."""
+    from policies.learned import model_info
+    from reflex_envs.envs.wrappers import WrapperSpec, wrap
+
+    run = model_info(RECIPE)
+    specs = [WrapperSpec(w["name"], w["kwargs"]) for w in run["wrappers"]]
+    env = wrap(gym.make(run["env_id"], **run["env_kwargs"]), specs)
+    figures.add("recipe_stack_step_us", f"{RECIPE} env stack, one process, per agent step",
+                env_step_us(env, steps, seed), "us")  # fmt: skip
+    env.close()
+
+
+def training(figures: Figures, timesteps: int) -> None:
+    """The shipped recipe's training command (its envs, wrappers, vectorisation and PPO
+    settings) for ``timesteps`` agent steps, evaluations and checkpoints off."""
+    import shlex
+    import tempfile
+
+    import torch
+
+    from policies.learned import model_info
+    from reflex_envs.training.cli import COMMAND, parse_args
+    from reflex_envs.training.run import train
+
+    argv = shlex.split(model_info(RECIPE)["command"])[len(COMMAND.split()) :]
+    drop = {"--timesteps", "--time-limit", "--eval-freq", "--checkpoint-freq", "--final-episodes",
+            "--baselines", "--out", "--json", "--plot", "--verbose"}  # fmt: skip
+    kept = [a for i, a in enumerate(argv) if a not in drop and (i == 0 or argv[i - 1] not in drop)]
+    off = str(10 * timesteps)  # beyond the run: no evaluation, no checkpoint
+    torch.set_num_threads(1)  # as train_rl.py does
+    with tempfile.TemporaryDirectory(prefix="bench_speed_train_") as out:
+        args = parse_args([*kept, "--timesteps", str(timesteps), "--eval-freq", off,
+                           "--checkpoint-freq", off, "--final-episodes", "0", "--out", out])
+        _, run = train(args, Path(out), "bench_speed")  # fmt: skip
+    steps = run["budget"]["timesteps"]
+    figures.add("train_step_us",
+                f"train_rl {RECIPE} recipe ({args.n_envs} {args.vec_env} envs), per agent step",
+                1e6 * run["wall_time_s"] / steps, "us", "recipe_stack_step_us")  # fmt: skip
+
+
 def anchors_and_antipodal(figures: Figures, args) -> None:
     try:
         pusher = gym.make("Pusher-v5")
@@ -362,6 +414,9 @@ def main(argv: list[str] | None = None) -> int:
     solver_candidates(figures, *reflex_predict(figures, args.policy_steps, args.seed))
     qp_against_mink(figures, checks, args.qp_calls)
     vector_envs(figures, args.vector_steps, args.seed)
+    if args.train_timesteps > 0:
+        recipe_stack(figures, min(args.train_timesteps, 2000), args.seed)
+        training(figures, args.train_timesteps)
     if args.hardware_seconds > 0:
         hardware(figures, checks, args.hardware_seconds)
 
