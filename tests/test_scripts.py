@@ -80,6 +80,9 @@ BENCH_DENOMINATORS = {
     "solver_cone=pyramidal_us": "solver_shipped_us",
     "grasp_single_env_step_us": None,
     "grasp_async2_step_us": "grasp_single_env_step_us",
+    "solver_noslip_iterations=0_us": "solver_shipped_us",
+    "recipe_stack_step_us": None,
+    "train_step_us": "recipe_stack_step_us",
     "control_period_ms": None,
     "hardware_p99_ms": "control_period_ms",
 }
@@ -92,7 +95,7 @@ def test_bench_speed_reports_every_figure_beside_its_denominator(tmp_path: Path)
         "scripts/bench_speed.py",
         *("--steps", "200", "--calls", "200", "--grasp-steps", "40", "--lift-episodes", "1"),
         *("--resets", "2", "--policy-steps", "20", "--qp-calls", "100", "--vector-steps", "20"),
-        *("--hardware-seconds", "1", "--json", str(out)),
+        *("--hardware-seconds", "1", "--train-timesteps", "2048", "--json", str(out)),
     )
     assert done.returncode == 0, done.stderr
     output = done.stdout + done.stderr

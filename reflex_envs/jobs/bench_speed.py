@@ -56,12 +56,16 @@ SOLVER_CANDIDATES: dict[str, dict[str, object]] = {
     "iterations=20": {"iterations": 20},
     "tolerance=1e-6": {"tolerance": 1e-6},
     "cone=pyramidal": {"cone": mujoco.mjtCone.mjCONE_PYRAMIDAL},
+    "solver=CG": {"solver": mujoco.mjtSolver.mjSOL_CG},
+    "noslip_iterations=0": {"noslip_iterations": 0},
+    "noslip_iterations=1": {"noslip_iterations": 1},
     "noslip_iterations=5": {"noslip_iterations": 5},
     "noslip_iterations=10": {"noslip_iterations": 10},
     "jacobian=dense": {"jacobian": mujoco.mjtJacobian.mjJAC_DENSE},
     "jacobian=sparse": {"jacobian": mujoco.mjtJacobian.mjJAC_SPARSE},
 }
-"""Simulator settings timed on a copy of the Grasp scene (the shipped MJCF is unchanged)."""
+"""Simulator settings timed on a copy of the Grasp scene (the shipped MJCF is unchanged: Newton,
+100 iterations, tolerance 1e-8, elliptic cone, 3 noslip iterations, jacobian auto)."""
 
 
 def parse_args(argv: list[str] | None = None):
@@ -73,7 +77,10 @@ def parse_args(argv: list[str] | None = None):
     parser.add_argument("--resets", type=int, default=30, help="Grasp-v0 resets timed")
     parser.add_argument("--policy-steps", type=int, default=2000, help="ReflexPolicy calls timed")
     parser.add_argument("--qp-calls", type=int, default=3000, help="QP / mink calls per round")
-    parser.add_argument("--vector-steps", type=int, default=1000, help="vector env steps")
+    parser.add_argument(
+        "--vector-steps", type=int, default=1000,
+        help="vector env steps, and agent steps of the recipe's env stack",
+    )  # fmt: skip
     parser.add_argument(
         "--train-timesteps", type=int, default=4096,
         help="agent steps of the shipped ppo_grasp recipe's training run; 0 skips it",
@@ -415,7 +422,7 @@ def main(argv: list[str] | None = None) -> int:
     qp_against_mink(figures, checks, args.qp_calls)
     vector_envs(figures, args.vector_steps, args.seed)
     if args.train_timesteps > 0:
-        recipe_stack(figures, min(args.train_timesteps, 2000), args.seed)
+        recipe_stack(figures, args.vector_steps, args.seed)
         training(figures, args.train_timesteps)
     if args.hardware_seconds > 0:
         hardware(figures, checks, args.hardware_seconds)
