@@ -96,7 +96,7 @@ def parse_args(argv: list[str] | None = None):
     if args.hardware_seconds > 0:
         check_extra(parser, "hardware", "zmq", "msgspec", purpose="--hardware-seconds > 0")
     if args.train_timesteps > 0:
-        check_extra(parser, "rl", "stable_baselines3", "torch", purpose="--train-timesteps > 0")
+        check_extra(parser, "rl", "stable_baselines3", purpose="--train-timesteps > 0")
     return args
 
 
@@ -314,13 +314,16 @@ RECIPE = "ppo_grasp"
 """The shipped model whose training command the throughput figures rerun."""
 
 
-def recipe_stack(figures: Figures, steps: int, seed: int) -> None:
+def recipe_run() -> dict:
+    """The training-run JSON of the shipped :data:`RECIPE` model (its command and wrappers)."""
+    return resolve_policy(RECIPE).info
+
+
+def recipe_stack(figures: Figures, run: dict, steps: int, seed: int) -> None:
     """The recipe's env stack (its wrappers on Grasp-v0) in one process: random agent actions,
     fast-forwarded lifts and resets included."""
-    from policies.learned import model_info
     from reflex_envs.envs.wrappers import WrapperSpec, wrap
 
-    run = model_info(RECIPE)
     specs = [WrapperSpec(w["name"], w["kwargs"]) for w in run["wrappers"]]
     env = wrap(gym.make(run["env_id"], **run["env_kwargs"]), specs)
     figures.add("recipe_stack_step_us", f"{RECIPE} env stack, one process, per agent step",
@@ -328,7 +331,7 @@ def recipe_stack(figures: Figures, steps: int, seed: int) -> None:
     env.close()
 
 
-def training(figures: Figures, timesteps: int) -> None:
+def training(figures: Figures, run: dict, timesteps: int) -> None:
     """The shipped recipe's training command (its envs, wrappers, vectorisation and PPO
     settings) for ``timesteps`` agent steps, evaluations and checkpoints off."""
     import shlex
@@ -336,11 +339,10 @@ def training(figures: Figures, timesteps: int) -> None:
 
     import torch
 
-    from policies.learned import model_info
     from reflex_envs.training.cli import COMMAND, parse_args
     from reflex_envs.training.run import train
 
-    argv = shlex.split(model_info(RECIPE)["command"])[len(COMMAND.split()) :]
+    argv = shlex.split(run["command"])[len(COMMAND.split()) :]
     drop = {"--timesteps", "--time-limit", "--eval-freq", "--checkpoint-freq", "--final-episodes",
             "--baselines", "--out", "--json", "--plot", "--verbose"}  # fmt: skip
     kept = [a for i, a in enumerate(argv) if a not in drop and (i == 0 or argv[i - 1] not in drop)]
@@ -349,11 +351,11 @@ def training(figures: Figures, timesteps: int) -> None:
     with tempfile.TemporaryDirectory(prefix="bench_speed_train_") as out:
         args = parse_args([*kept, "--timesteps", str(timesteps), "--eval-freq", off,
                            "--checkpoint-freq", off, "--final-episodes", "0", "--out", out])
-        _, run = train(args, Path(out), "bench_speed")  # fmt: skip
-    steps = run["budget"]["timesteps"]
+        _, trained = train(args, Path(out), "bench_speed")  # fmt: skip
+    steps = trained["budget"]["timesteps"]
     figures.add("train_step_us",
                 f"train_rl {RECIPE} recipe ({args.n_envs} {args.vec_env} envs), per agent step",
-                1e6 * run["wall_time_s"] / steps, "us", "recipe_stack_step_us")  # fmt: skip
+                1e6 * trained["wall_time_s"] / steps, "us", "recipe_stack_step_us")  # fmt: skip
 
 
 def anchors_and_antipodal(figures: Figures, args) -> None:
@@ -422,8 +424,9 @@ def main(argv: list[str] | None = None) -> int:
     qp_against_mink(figures, checks, args.qp_calls)
     vector_envs(figures, args.vector_steps, args.seed)
     if args.train_timesteps > 0:
-        recipe_stack(figures, args.vector_steps, args.seed)
-        training(figures, args.train_timesteps)
+        run = recipe_run()
+        recipe_stack(figures, run, args.vector_steps, args.seed)
+        training(figures, run, args.train_timesteps)
     if args.hardware_seconds > 0:
         hardware(figures, checks, args.hardware_seconds)
 
