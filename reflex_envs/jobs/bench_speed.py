@@ -56,12 +56,16 @@ SOLVER_CANDIDATES: dict[str, dict[str, object]] = {
     "iterations=20": {"iterations": 20},
     "tolerance=1e-6": {"tolerance": 1e-6},
     "cone=pyramidal": {"cone": mujoco.mjtCone.mjCONE_PYRAMIDAL},
+    "solver=CG": {"solver": mujoco.mjtSolver.mjSOL_CG},
+    "noslip_iterations=0": {"noslip_iterations": 0},
+    "noslip_iterations=1": {"noslip_iterations": 1},
     "noslip_iterations=5": {"noslip_iterations": 5},
     "noslip_iterations=10": {"noslip_iterations": 10},
     "jacobian=dense": {"jacobian": mujoco.mjtJacobian.mjJAC_DENSE},
     "jacobian=sparse": {"jacobian": mujoco.mjtJacobian.mjJAC_SPARSE},
 }
-"""Simulator settings timed on a copy of the Grasp scene (the shipped MJCF is unchanged)."""
+"""Simulator settings timed on a copy of the Grasp scene (the shipped MJCF is unchanged: Newton,
+100 iterations, tolerance 1e-8, elliptic cone, 3 noslip iterations, jacobian auto)."""
 
 
 def parse_args(argv: list[str] | None = None):
@@ -73,7 +77,14 @@ def parse_args(argv: list[str] | None = None):
     parser.add_argument("--resets", type=int, default=30, help="Grasp-v0 resets timed")
     parser.add_argument("--policy-steps", type=int, default=2000, help="ReflexPolicy calls timed")
     parser.add_argument("--qp-calls", type=int, default=3000, help="QP / mink calls per round")
-    parser.add_argument("--vector-steps", type=int, default=1000, help="vector env steps")
+    parser.add_argument(
+        "--vector-steps", type=int, default=1000,
+        help="vector env steps, and agent steps of the recipe's env stack",
+    )  # fmt: skip
+    parser.add_argument(
+        "--train-timesteps", type=int, default=4096,
+        help="agent steps of the shipped ppo_grasp recipe's training run; 0 skips it",
+    )  # fmt: skip
     parser.add_argument(
         "--hardware-seconds", type=float, default=60.0,
         help="loopback run of the hardware protocol at 200 Hz [s]; 0 skips it",
@@ -84,6 +95,8 @@ def parse_args(argv: list[str] | None = None):
     check_output(parser, "--json", args.json)
     if args.hardware_seconds > 0:
         check_extra(parser, "hardware", "zmq", "msgspec", purpose="--hardware-seconds > 0")
+    if args.train_timesteps > 0:
+        check_extra(parser, "rl", "stable_baselines3", purpose="--train-timesteps > 0")
     return args
 
 
@@ -297,6 +310,54 @@ def vector_envs(figures: Figures, steps: int, seed: int) -> None:
                 elapsed / (2 * steps) / 1e3, "us", "grasp_single_env_step_us")  # fmt: skip
 
 
+RECIPE = "ppo_grasp"
+"""The shipped model whose training command the throughput figures rerun."""
+
+
+def recipe_run() -> dict:
+    """The training-run JSON of the shipped :data:`RECIPE` model (its command and wrappers)."""
+    return resolve_policy(RECIPE).info
+
+
+def recipe_stack(figures: Figures, run: dict, steps: int, seed: int) -> None:
+    """The recipe's env stack (its wrappers on Grasp-v0) in one process: random agent actions,
+    fast-forwarded lifts and resets included."""
+    from reflex_envs.envs.wrappers import WrapperSpec, wrap
+
+    specs = [WrapperSpec(w["name"], w["kwargs"]) for w in run["wrappers"]]
+    env = wrap(gym.make(run["env_id"], **run["env_kwargs"]), specs)
+    figures.add("recipe_stack_step_us", f"{RECIPE} env stack, one process, per agent step",
+                env_step_us(env, steps, seed), "us")  # fmt: skip
+    env.close()
+
+
+def training(figures: Figures, run: dict, timesteps: int) -> None:
+    """The shipped recipe's training command (its envs, wrappers, vectorisation and PPO
+    settings) for ``timesteps`` agent steps, evaluations and checkpoints off."""
+    import shlex
+    import tempfile
+
+    import torch
+
+    from reflex_envs.training.cli import COMMAND, parse_args
+    from reflex_envs.training.run import train
+
+    argv = shlex.split(run["command"])[len(COMMAND.split()) :]
+    drop = {"--timesteps", "--time-limit", "--eval-freq", "--checkpoint-freq", "--final-episodes",
+            "--baselines", "--out", "--json", "--plot", "--verbose"}  # fmt: skip
+    kept = [a for i, a in enumerate(argv) if a not in drop and (i == 0 or argv[i - 1] not in drop)]
+    off = str(10 * timesteps)  # beyond the run: no evaluation, no checkpoint
+    torch.set_num_threads(1)  # as train_rl.py does
+    with tempfile.TemporaryDirectory(prefix="bench_speed_train_") as out:
+        args = parse_args([*kept, "--timesteps", str(timesteps), "--eval-freq", off,
+                           "--checkpoint-freq", off, "--final-episodes", "0", "--out", out])
+        _, trained = train(args, Path(out), "bench_speed")  # fmt: skip
+    steps = trained["budget"]["timesteps"]
+    figures.add("train_step_us",
+                f"train_rl {RECIPE} recipe ({args.n_envs} {args.vec_env} envs), per agent step",
+                1e6 * trained["wall_time_s"] / steps, "us", "recipe_stack_step_us")  # fmt: skip
+
+
 def anchors_and_antipodal(figures: Figures, args) -> None:
     try:
         pusher = gym.make("Pusher-v5")
@@ -362,6 +423,10 @@ def main(argv: list[str] | None = None) -> int:
     solver_candidates(figures, *reflex_predict(figures, args.policy_steps, args.seed))
     qp_against_mink(figures, checks, args.qp_calls)
     vector_envs(figures, args.vector_steps, args.seed)
+    if args.train_timesteps > 0:
+        run = recipe_run()
+        recipe_stack(figures, run, args.vector_steps, args.seed)
+        training(figures, run, args.train_timesteps)
     if args.hardware_seconds > 0:
         hardware(figures, checks, args.hardware_seconds)
 
