@@ -9,6 +9,7 @@ contact point and normal of each fingertip are retained, as eq. (3) needs.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from enum import Enum
 
@@ -43,9 +44,16 @@ class ModeDecision:
     """Latest sensed contact point c_i per fingertip [m], (m, 3) (zeros before any)."""
     normals: np.ndarray
     """Latest sensed unit contact normal n_i per fingertip (into the object), (m, 3)."""
+    sensed: np.ndarray
+    """Whether each fingertip senses a contact in this sample (before debouncing), bool (m,)."""
     mean_angle: float
     """Measured mean grasp angle 0.5 (phi_1 + phi_2) [rad] of this sample; NaN unless every
     fingertip senses contact in it and counts as touching, and once lifting."""
+    lift_angle: float = math.nan
+    """The mean grasp angle [rad] the lift criterion tests: that of the contact points and
+    normals averaged over the latest ``lift_window`` samples in which every fingertip senses
+    contact; NaN until the window is full (it empties when a contact is lost) and once
+    lifting."""
 
 
 class ReflexModes:
@@ -54,7 +62,8 @@ class ReflexModes:
     Closing until every fingertip touches; then adjusting (or, with ``adjust=False``, the
     vanilla controller, the lift at once); back to closing when any contact is lost; the lift
     once the measured mean angle stays below ``lift_angle`` for ``lift_steps`` samples with
-    every fingertip sensing contact, or once adjusting has lasted ``adjust_timeout``.
+    every fingertip sensing contact, or once adjusting has lasted ``adjust_timeout``, or at the
+    first sample from ``lift_deadline`` on in which every fingertip touches.
 
     Args:
         params: Thresholds and debouncing.
@@ -78,8 +87,11 @@ class ReflexModes:
         self._touched = [False] * m
         self._points = np.zeros((m, 3))
         self._normals = np.zeros((m, 3))
+        self._sensed = [False] * m
         self._stable_steps = 0
         self._adjust_steps = 0
+        self._samples = 0
+        self._window: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=self.params.lift_window)
 
     def update(self, prob: np.ndarray, points: np.ndarray, normals: np.ndarray) -> ModeDecision:
         """Advance by one sample.
@@ -93,10 +105,12 @@ class ReflexModes:
         p = self.params
         if self.mode is Mode.LIFTING:  # final: nothing left to decide
             return self._decision(math.nan)
+        self._samples += 1
         # Plain Python per fingertip: for two fingertips numpy's per-call cost dominates.
         lengths = (normals * normals).sum(axis=1).tolist()
         probs = prob.tolist()
         sensed = [q > p.contact_prob and n2 > 0.25 for q, n2 in zip(probs, lengths, strict=True)]
+        self._sensed = sensed
         for i, now in enumerate(sensed):
             if now:
                 self._on[i] += 1
@@ -109,32 +123,51 @@ class ReflexModes:
             touching = self._touching[i] or self._on[i] >= p.contact_steps
             self._touching[i] = touching and self._off[i] < p.loss_steps
             self._touched[i] = self._touched[i] or self._touching[i]
-        mean_angle = math.nan
+        mean_angle = lift_angle = math.nan
         if all(sensed) and all(self._touching):
             mean_angle = float(grasp_angles(points, normals).mean())
-        self.mode = self._next_mode(mean_angle)
-        return self._decision(mean_angle)
+            lift_angle = self._windowed_angle(points, normals)
+        elif not all(self._touching):
+            self._window.clear()
+        self.mode = self._next_mode(lift_angle)
+        return self._decision(mean_angle, lift_angle)
 
-    def _decision(self, mean_angle: float) -> ModeDecision:
+    def _windowed_angle(self, points: np.ndarray, normals: np.ndarray) -> float:
+        """Add a sample to the window; the mean angle of its averaged contacts [rad] once full
+        (the normals' sum need not be unit: the angles only use its direction)."""
+        self._window.append((np.array(points, dtype=float), np.array(normals, dtype=float)))
+        n = len(self._window)
+        if n < self.params.lift_window:
+            return math.nan
+        if n == 1:
+            return float(grasp_angles(*self._window[0]).mean())
+        window_points, window_normals = zip(*self._window, strict=True)
+        mean_points = np.sum(window_points, axis=0) / n
+        return float(grasp_angles(mean_points, np.sum(window_normals, axis=0)).mean())
+
+    def _decision(self, mean_angle: float, lift_angle: float = math.nan) -> ModeDecision:
         return ModeDecision(
             self.mode,
             np.array(self._touching),
             np.array(self._touched),
             self._points.copy(),
             self._normals.copy(),
+            np.array(self._sensed),
             mean_angle,
+            lift_angle,
         )
 
-    def _next_mode(self, mean_angle: float) -> Mode:
+    def _next_mode(self, lift_angle: float) -> Mode:
         p = self.params
         if not all(self._touching):
             self._stable_steps = 0
             return Mode.CLOSING
         if not self.adjust:
             return Mode.LIFTING
-        self._stable_steps = self._stable_steps + 1 if mean_angle < p.lift_angle else 0
+        self._stable_steps = self._stable_steps + 1 if lift_angle < p.lift_angle else 0
         timed_out = self._adjust_steps * p.control_period >= p.adjust_timeout - 1e-9
-        if self._stable_steps >= p.lift_steps or timed_out:
+        late = (self._samples - 1) * p.control_period >= p.lift_deadline - 1e-9
+        if self._stable_steps >= p.lift_steps or timed_out or late:
             return Mode.LIFTING
         self._adjust_steps += 1
         return Mode.ADJUSTING

@@ -8,7 +8,7 @@ from dataclasses import dataclass, fields
 from reflex_envs.checks import check_int, check_number
 from reflex_envs.envs.grasp_interface import CONTACT_THRESHOLD
 
-_COUNTS = ("contact_steps", "loss_steps", "lift_steps")
+_COUNTS = ("contact_steps", "loss_steps", "lift_steps", "lift_window")
 """Integer fields, each in [1, MAX_COUNT]."""
 MAX_COUNT = 1000
 """Largest debouncing count [samples] (5 s at 200 Hz)."""
@@ -29,11 +29,15 @@ _BOUNDS: dict[str, dict[str, float | bool]] = {
         ),
         _POSITIVE,
     ),
-    **dict.fromkeys(("squeeze_force", "squeeze_gain", "rolling", "rolling_weight"), {"low": 0.0}),
+    **dict.fromkeys(
+        ("squeeze_force", "squeeze_gain", "squeeze_detect_margin", "rolling", "rolling_weight"),
+        {"low": 0.0},
+    ),
+    "squeeze_force_max": _POSITIVE,
     "valid_angle": {"low": 0.0, "high": math.pi, "high_open": True},
     "lift_angle": {**_POSITIVE, "high": math.pi, "high_open": True},
     "contact_prob": {**_POSITIVE, "high": 1.0, "high_open": True},
-    "adjust_timeout": {**_POSITIVE, "allow_inf": True},
+    **dict.fromkeys(("adjust_timeout", "lift_deadline"), {**_POSITIVE, "allow_inf": True}),
 }
 """Allowed range of each number field (SI units); fields not listed must be finite."""
 
@@ -53,7 +57,9 @@ class ReflexParams:
       normal force: a closing bias while the contact is light, easing off (the sign of eq. (10)'s
       V_n) while it presses too hard. The same law holds a touching fingertip in closing mode,
       instead of eq. (3)'s V_c push, which shoves the object away from the other finger. Eq.
-      (10)'s constant term stays as ``normal_speed`` (0, as in the paper's simulations).
+      (10)'s constant term stays as ``normal_speed`` (0, as in the paper's simulations). The
+      held force rises above the sensor's detection edge once a held contact has faded out
+      (``squeeze_detect_margin``, ``squeeze_force_max``; :mod:`policies.reflex.grip`).
     * Eq. (3) closes at ``reclosing_speed``, slower than eq. (2)'s ``closing_speed``.
     * The adjustment field's speed is capped at ``adjust_speed_max`` (eq. (8) grows as
       1 / |c_2 - c_1| on small objects).
@@ -68,7 +74,10 @@ class ReflexParams:
     * Debouncing: a contact counts after ``contact_steps`` consecutive sensed samples and is lost
       after ``loss_steps`` consecutive missing ones; the lift criterion must hold for
       ``lift_steps`` consecutive samples; ``adjust_timeout`` requests the lift of a stalled
-      adjustment (the paper does not say when it gives up; its Fig. 9 shows PGD lifting).
+      adjustment (the paper does not say when it gives up; its Fig. 9 shows PGD lifting), and
+      ``lift_deadline`` that of a grasp still held late in the episode.
+    * The lift criterion tests the angle of contacts averaged over ``lift_window`` samples
+      (the paper tests each sample).
 
     Every field is checked on construction: a TypeError for a non-number (or a non-integer
     count), a ValueError outside its range (``_BOUNDS``; counts in [1, :data:`MAX_COUNT`]).
@@ -96,6 +105,12 @@ class ReflexParams:
     hand's ~3 kN/m contact stiffness)."""
     squeeze_speed_max: float = 0.02
     """Bound on the force-regulating normal speed [m/s]."""
+    squeeze_detect_margin: float = 2.0
+    """Factor [-] on the sensor's detection edge: once a held contact has faded out, the held
+    force rises to this times the last normal force sensed before it faded
+    (:class:`~policies.reflex.grip.HoldForce`); 0 always holds ``squeeze_force``."""
+    squeeze_force_max: float = 4.5
+    """Bound on that raised hold force [N], below the lift test's 5 N grip."""
     rotation_speed: float = 1.0
     """W of eq. (5) [rad/s]: fingertip rotation speed that brings the contact back toward the
     reference point."""
@@ -126,9 +141,21 @@ class ReflexParams:
     """Consecutive samples without contact before a contact counts as lost."""
     lift_steps: int = 3
     """Consecutive samples the lift criterion must hold before the lift is requested."""
+    lift_window: int = 16
+    """Samples [-] whose contact points and normals are averaged before the lift criterion's
+    mean angle is computed (1: each sample alone, as in the paper). The angle of a noisy
+    normal is biased upward (with 10 deg of location noise a converged grasp measures
+    ~12 deg); averaging the vectors first removes most of that bias."""
     adjust_timeout: float = 3.0
     """Time in grasp adjustment [s] (summed over the episode) after which the lift is
     requested anyway; ``math.inf`` never gives up."""
+    lift_deadline: float = 7.5
+    """Episode time [s] from the first observation after which the lift is requested at the
+    first sample in which every fingertip touches, whatever the angle and the time spent
+    adjusting (``adjust_timeout`` only counts adjusting, which a grasp that keeps losing its
+    contacts never accumulates). The Grasp envs end at 8 s without a lift request (their
+    ``max_episode_seconds``); a lift requested before that runs to its end. ``math.inf``:
+    none."""
     control_period: float = 0.005
     """Time between two observations [s] (the sensor's 200 Hz), to count ``adjust_timeout``."""
 
@@ -139,3 +166,8 @@ class ReflexParams:
                 check_int(name, value, low=1, high=MAX_COUNT)
             else:
                 check_number(name, value, **_BOUNDS.get(f.name, {}))
+        if self.squeeze_force_max < self.squeeze_force:
+            raise ValueError(
+                f"ReflexParams.squeeze_force_max ({self.squeeze_force_max} N) must be at least "
+                f"squeeze_force ({self.squeeze_force} N)"
+            )

@@ -24,6 +24,7 @@ from policies.reflex.fields import (
     pgd_velocity,
     with_normal_push,
 )
+from policies.reflex.grip import HoldForce
 from policies.reflex.modes import Mode, ModeDecision, ReflexModes
 from policies.reflex.params import ReflexParams
 from reflex_envs.checks import check_choice
@@ -96,23 +97,32 @@ def rolling_velocity(
     return own + (roll @ finger_axis).mean() * finger_axis
 
 
-def holding_speed(force: np.ndarray, params: ReflexParams) -> np.ndarray:
+def holding_speed(
+    force: np.ndarray, params: ReflexParams, target: float | None = None
+) -> np.ndarray:
     """Speed [m/s] along n_i, inward positive, that regulates each contact's normal force to
-    ``squeeze_force``: ``clip(squeeze_gain (squeeze_force - F_i), +-squeeze_speed_max)``."""
+    ``target`` [N] (None: ``squeeze_force``; see :class:`~policies.reflex.grip.HoldForce`):
+    ``clip(squeeze_gain (target - F_i), +-squeeze_speed_max)``."""
     p = params
     limit = p.squeeze_speed_max
-    gain, target = p.squeeze_gain, p.squeeze_force
+    gain = p.squeeze_gain
+    target = p.squeeze_force if target is None else target
     return np.array([max(-limit, min(limit, gain * (target - f))) for f in force.tolist()])
 
 
 def closing_twists(
-    decision: ModeDecision, fingertip_pos: np.ndarray, force: np.ndarray, params: ReflexParams
+    decision: ModeDecision,
+    fingertip_pos: np.ndarray,
+    force: np.ndarray,
+    params: ReflexParams,
+    hold_force: float | None = None,
 ) -> np.ndarray:
     """Fingertip linear velocities [m/s, world] (m, 3) of gripper closing.
 
     A fingertip that has never touched follows eq. (2) toward the centroid at
     ``closing_speed``; one that has touched closes along its retained normal, eq. (3), at
-    ``reclosing_speed``; one that touches now holds ``squeeze_force`` along its normal.
+    ``reclosing_speed``; one that touches now holds ``hold_force`` [N] (None:
+    ``squeeze_force``) along its normal.
 
     Args:
         decision: This step's contacts (touching, touched, retained normals).
@@ -126,7 +136,7 @@ def closing_twists(
         reclose = normal_closing_velocity(normals, params.reclosing_speed)
         linear = np.where(decision.touched[:, None], reclose, linear)
     if decision.touching.any():
-        hold = holding_speed(force, params)[:, None] * normals
+        hold = holding_speed(force, params, hold_force)[:, None] * normals
         linear = np.where(decision.touching[:, None], hold, linear)
     return linear
 
@@ -140,6 +150,7 @@ def adjusting_twists(
     radius: float,
     field: Field,
     params: ReflexParams,
+    hold_force: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None, tuple[float, ...]]:
     """Desired fingertip twists of grasp adjustment (world frame) and the QP's angular weights.
 
@@ -158,6 +169,7 @@ def adjusting_twists(
         radius: Fingertip sphere radius r [m].
         field: The adjustment field, ``(points, normals, V_a) -> velocities``.
         params: Speeds and thresholds.
+        hold_force: Normal force [N] to hold (None: ``squeeze_force``).
 
     Returns:
         Linear velocities [m/s] (m, 3), angular velocities [rad/s] (m, 3) or None, and the QP
@@ -169,7 +181,7 @@ def adjusting_twists(
     peak = float(norm(tangential).max())
     if peak > p.adjust_speed_max:
         tangential *= p.adjust_speed_max / peak
-    hold = holding_speed(force, p)[:, None] * normals
+    hold = holding_speed(force, p, hold_force)[:, None] * normals
     linear = with_normal_push(tangential + hold, normals, p.normal_speed)
 
     theta = contact_offset_angle(fingertip_pos, fingertip_rot, points, reference_local)
@@ -237,13 +249,15 @@ class ReflexPolicy:
             grasp_observation_space(robot), OBSERVATION_KEYS, owner="ReflexPolicy"
         )
         self._modes: list[ReflexModes] = []
+        self._grips: list[HoldForce] = []
         self.last_decisions: list[ModeDecision | None] = []
         """Each env's mode decision of the latest call (for inspection and logging)."""
 
     def reset(self) -> None:
         """Start a new episode in every env: closing, nothing retained."""
-        for modes in self._modes:
+        for modes, grip in zip(self._modes, self._grips, strict=True):
             modes.reset()
+            grip.reset()
 
     def predict(
         self,
@@ -272,11 +286,13 @@ class ReflexPolicy:
             )
         while len(self._modes) < n:
             self._modes.append(ReflexModes(self.params, adjust=self._field is not None))
+            self._grips.append(HoldForce(self.params))
             self.last_decisions.append(None)
         if episode_start is not None:
             for k, start in enumerate(np.asarray(episode_start, dtype=bool).reshape(-1)):
                 if start:
                     self._modes[k].reset()
+                    self._grips[k].reset()
         if not batched:
             return self._act(obs, 0), state
         return np.stack([self._act({k: v[i] for k, v in obs.items()}, i) for i in range(n)]), state
@@ -290,6 +306,9 @@ class ReflexPolicy:
             return encode_action(np.zeros(self._n_joints), lift=True)
         pos = obs["fingertip_pos"]
         force = normal_force(obs["tactile_force"], obs["tactile_point"])
+        hold_force = None  # vanilla: the fixed squeeze_force, as before the raised hold
+        if self._field is not None:
+            hold_force = self._grips[env].update(decision.sensed, force)
         if decision.mode is Mode.ADJUSTING:
             linear, angular, weights = adjusting_twists(
                 decision,
@@ -300,9 +319,10 @@ class ReflexPolicy:
                 self._radius,
                 self._field,
                 self.params,
+                hold_force,
             )
         else:
-            linear = closing_twists(decision, pos, force, self.params)
+            linear = closing_twists(decision, pos, force, self.params, hold_force)
             angular, weights = None, (0.0,) * len(pos)
         result = self.controller.track(obs["qpos"], linear, angular, weights)
         # min(max(.)) is np.clip's arithmetic without its dispatch (qdot is finite)
