@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 import reflex_envs  # noqa: F401
-from policies import ReflexParams, ReflexPolicy
+from policies import ReflexParams
 from policies.reflex.grip import HoldForce
 from policies.reflex.modes import Mode, ReflexModes
+from policies.reflex.variants import RAISED_HOLD, cfgd_grip_window, cfgd_paper_grip
 from reflex_envs.evaluation import run_episode
 from reflex_envs.geometry import grasp_angles
 
@@ -51,7 +52,7 @@ def run_modes(params: ReflexParams, samples: int, std_deg: float, tilt_deg: floa
 
 
 def test_the_lift_request_fires_on_a_noisy_but_converged_stream() -> None:
-    p = ReflexParams()
+    p = ReflexParams(lift_window=16)
     exact = math.degrees(grasp_angles(*noisy_pinch_sample(None, 0.0, tilt_deg=5.0)).mean())
     assert 6.0 < exact < 7.0
     # The "paper" noise at 4x: each sample alone measures this grasp at ~11 deg, above 10 deg.
@@ -95,7 +96,7 @@ def feed(grip: HoldForce, sensed: list[bool], force: float) -> float:
 
 
 def test_hold_force_rises_above_a_faded_contact_and_ignores_dropouts() -> None:
-    p = ReflexParams()
+    p = ReflexParams(**RAISED_HOLD)
     grip = HoldForce(p)
     assert feed(grip, [True] * 5, 2.0) == p.squeeze_force
     # A gap shorter than loss_steps is a dropout, not the detection edge.
@@ -112,10 +113,13 @@ def test_hold_force_rises_above_a_faded_contact_and_ignores_dropouts() -> None:
     )
     grip.reset()
     assert grip.target == p.squeeze_force
-    capped = HoldForce(ReflexParams(squeeze_force_max=2.0))
+    capped = HoldForce(ReflexParams(**{**RAISED_HOLD, "squeeze_force_max": 2.0}))
     assert feed(capped, [True] * 5 + [False] * p.loss_steps, 3.0) == 2.0
-    fixed = HoldForce(ReflexParams(squeeze_detect_margin=0.0))
+    fixed = HoldForce(ReflexParams())  # the default: a fixed squeeze_force
     assert feed(fixed, [True] * 5 + [False] * p.loss_steps, 3.0) == p.squeeze_force
+    edge = HoldForce(ReflexParams(**RAISED_HOLD, squeeze_edge_ratio=1.5))
+    assert feed(edge, [True] * 5 + [False] * p.loss_steps, 1.4) == p.squeeze_force  # a slip
+    assert feed(edge, [True] * 5 + [False] * p.loss_steps, 1.6) == pytest.approx(3.2)
 
 
 def test_new_params_are_checked() -> None:
@@ -127,16 +131,18 @@ def test_new_params_are_checked() -> None:
         ReflexParams(lift_window=0)
 
 
-def test_cfgd_lifts_under_four_times_the_paper_noise() -> None:
-    """Seed 8 (an ellipsoid): with a 1 N hold the sensor, which needs 2-2.4 N at 4x noise,
-    keeps losing the contacts and the episode runs out without a lift request."""
+def test_the_raised_hold_lifts_under_four_times_the_paper_noise() -> None:
+    """Seed 8 (an ellipsoid): with the default 1 N hold the sensor, which needs 2-2.4 N at 4x
+    noise, keeps losing the contacts and the episode runs out without a lift request."""
     env = gym.make(
         "ReflexEnvs/Grasp-v0", tactile_noise="paper", tactile_noise_scale=4.0, disturbance="shake"
     )
-    info = run_episode(env, ReflexPolicy("cfgd"), seed=8).final_info
+    fixed = run_episode(env, cfgd_paper_grip(), seed=8).final_info
+    raised = run_episode(env, cfgd_grip_window(), seed=8).final_info
     env.close()
-    assert info["is_success"] and info["disturbance_survived"], info
-    assert info["time_to_lift_s"] < 3.0
+    assert not fixed["lifting"] and not fixed["is_success"], fixed
+    assert raised["is_success"] and raised["disturbance_survived"], raised
+    assert raised["time_to_lift_s"] < 3.0
 
 
 def chattering_lift_sample(params: ReflexParams, samples: int) -> int | None:
@@ -154,8 +160,8 @@ def chattering_lift_sample(params: ReflexParams, samples: int) -> int | None:
 def test_the_lift_deadline_leaves_room_before_the_time_limit() -> None:
     """The Grasp envs end at 8 s (1600 samples) without a lift request; adjust_timeout counts
     only the time spent adjusting, which a chattering grasp never accumulates."""
-    p = ReflexParams(adjust_timeout=math.inf)
+    p = ReflexParams(adjust_timeout=math.inf, lift_deadline=7.5)
     k = chattering_lift_sample(p, 1600)
     assert k is not None and p.lift_deadline <= k * p.control_period < 8.0
-    never = ReflexParams(adjust_timeout=math.inf, lift_deadline=math.inf)
+    never = ReflexParams(adjust_timeout=math.inf)  # the default: no deadline
     assert chattering_lift_sample(never, 1600) is None

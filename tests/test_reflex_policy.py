@@ -211,10 +211,8 @@ def test_small_angle_requests_the_lift_and_keeps_requesting(shared_controller, b
     policy = make_policy("cfgd", shared_controller)
     stable = touch(base_obs, (True, True), tilt_deg=3.0)
     p = policy.params
-    # Touching from the contact_steps-th sample on, the lift window full lift_window - 1
-    # samples later, stable for lift_steps samples from then.
-    waiting = p.contact_steps + p.lift_window + p.lift_steps - 3
-    actions = [policy.predict(stable)[0] for _ in range(waiting)]
+    # Touching from the contact_steps-th sample on, stable for lift_steps samples from then.
+    actions = [policy.predict(stable)[0] for _ in range(p.contact_steps + p.lift_steps - 2)]
     assert all(a[LIFT_INDEX] < 0 for a in actions)
     assert step_n(policy, stable, 1)[LIFT_INDEX] == 1.0
     released = step_n(policy, touch(base_obs, (False, False)), 5)

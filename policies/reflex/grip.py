@@ -7,7 +7,9 @@ loses the contact it is easing off to, the controller re-closes, touches, eases 
 never stays in grasp adjustment. :class:`HoldForce` learns the detection level from the
 observation stream alone: each time a held contact fades out (``loss_steps`` samples without it
 after at least ``contact_steps`` with it), the last normal force the sensor reported before it
-faded is a reading at the detection edge. The hold target becomes
+faded is a reading at the detection edge (counted only where it exceeds ``squeeze_edge_ratio``
+times the target then held: a contact lost while pressing harder than asked was lost to the
+sensor, one lost near or below the target may have slipped off). The hold target becomes
 ``min(squeeze_force_max, max(squeeze_force, squeeze_detect_margin x lowest such force))``.
 """
 
@@ -25,7 +27,7 @@ class HoldForce:
 
     Args:
         params: ``squeeze_force``, ``squeeze_detect_margin`` (0 keeps ``squeeze_force``),
-            ``squeeze_force_max``, ``contact_steps``, ``loss_steps``.
+            ``squeeze_edge_ratio``, ``squeeze_force_max``, ``contact_steps``, ``loss_steps``.
         n_fingertips: m.
     """
 
@@ -69,6 +71,7 @@ class HoldForce:
                 self._last_force[i] = f
                 continue
             self._off[i] += 1
-            if self._off[i] == p.loss_steps and self._on[i] >= p.contact_steps:
+            faded = self._off[i] == p.loss_steps and self._on[i] >= p.contact_steps
+            if faded and self._last_force[i] > p.squeeze_edge_ratio * self.target:
                 self.edge_force = min(self.edge_force, self._last_force[i])
         return self.target

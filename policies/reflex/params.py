@@ -30,7 +30,14 @@ _BOUNDS: dict[str, dict[str, float | bool]] = {
         _POSITIVE,
     ),
     **dict.fromkeys(
-        ("squeeze_force", "squeeze_gain", "squeeze_detect_margin", "rolling", "rolling_weight"),
+        (
+            "squeeze_force",
+            "squeeze_gain",
+            "squeeze_detect_margin",
+            "squeeze_edge_ratio",
+            "rolling",
+            "rolling_weight",
+        ),
         {"low": 0.0},
     ),
     "squeeze_force_max": _POSITIVE,
@@ -57,9 +64,7 @@ class ReflexParams:
       normal force: a closing bias while the contact is light, easing off (the sign of eq. (10)'s
       V_n) while it presses too hard. The same law holds a touching fingertip in closing mode,
       instead of eq. (3)'s V_c push, which shoves the object away from the other finger. Eq.
-      (10)'s constant term stays as ``normal_speed`` (0, as in the paper's simulations). The
-      held force rises above the sensor's detection edge once a held contact has faded out
-      (``squeeze_detect_margin``, ``squeeze_force_max``; :mod:`policies.reflex.grip`).
+      (10)'s constant term stays as ``normal_speed`` (0, as in the paper's simulations).
     * Eq. (3) closes at ``reclosing_speed``, slower than eq. (2)'s ``closing_speed``.
     * The adjustment field's speed is capped at ``adjust_speed_max`` (eq. (8) grows as
       1 / |c_2 - c_1| on small objects).
@@ -74,10 +79,14 @@ class ReflexParams:
     * Debouncing: a contact counts after ``contact_steps`` consecutive sensed samples and is lost
       after ``loss_steps`` consecutive missing ones; the lift criterion must hold for
       ``lift_steps`` consecutive samples; ``adjust_timeout`` requests the lift of a stalled
-      adjustment (the paper does not say when it gives up; its Fig. 9 shows PGD lifting), and
-      ``lift_deadline`` that of a grasp still held late in the episode.
-    * The lift criterion tests the angle of contacts averaged over ``lift_window`` samples
-      (the paper tests each sample).
+      adjustment (the paper does not say when it gives up; its Fig. 9 shows PGD lifting).
+
+    Off by default, for a sensor whose detection needs more than ``squeeze_force`` or whose
+    location noise biases the angle (``policies.reflex.variants``): the held force raised above
+    the sensor's detection edge (``squeeze_detect_margin``, ``squeeze_edge_ratio``,
+    ``squeeze_force_max``; :mod:`policies.reflex.grip`), the lift criterion on contacts
+    averaged over ``lift_window`` samples (the paper tests each sample), and ``lift_deadline``,
+    the lift of a grasp still held late in the episode.
 
     Every field is checked on construction: a TypeError for a non-number (or a non-integer
     count), a ValueError outside its range (``_BOUNDS``; counts in [1, :data:`MAX_COUNT`]).
@@ -105,10 +114,13 @@ class ReflexParams:
     hand's ~3 kN/m contact stiffness)."""
     squeeze_speed_max: float = 0.02
     """Bound on the force-regulating normal speed [m/s]."""
-    squeeze_detect_margin: float = 2.0
+    squeeze_detect_margin: float = 0.0
     """Factor [-] on the sensor's detection edge: once a held contact has faded out, the held
     force rises to this times the last normal force sensed before it faded
-    (:class:`~policies.reflex.grip.HoldForce`); 0 always holds ``squeeze_force``."""
+    (:class:`~policies.reflex.grip.HoldForce`); 0 (default) always holds ``squeeze_force``."""
+    squeeze_edge_ratio: float = 0.0
+    """A faded contact counts as the detection edge only if its last sensed normal force
+    exceeded this times the force then held [-] (0: every faded contact counts)."""
     squeeze_force_max: float = 4.5
     """Bound on that raised hold force [N], below the lift test's 5 N grip."""
     rotation_speed: float = 1.0
@@ -141,21 +153,21 @@ class ReflexParams:
     """Consecutive samples without contact before a contact counts as lost."""
     lift_steps: int = 3
     """Consecutive samples the lift criterion must hold before the lift is requested."""
-    lift_window: int = 16
+    lift_window: int = 1
     """Samples [-] whose contact points and normals are averaged before the lift criterion's
-    mean angle is computed (1: each sample alone, as in the paper). The angle of a noisy
+    mean angle is computed (1, default: each sample alone, as in the paper). The angle of a noisy
     normal is biased upward (with 10 deg of location noise a converged grasp measures
     ~12 deg); averaging the vectors first removes most of that bias."""
     adjust_timeout: float = 3.0
     """Time in grasp adjustment [s] (summed over the episode) after which the lift is
     requested anyway; ``math.inf`` never gives up."""
-    lift_deadline: float = 7.5
+    lift_deadline: float = math.inf
     """Episode time [s] from the first observation after which the lift is requested at the
     first sample in which every fingertip touches, whatever the angle and the time spent
     adjusting (``adjust_timeout`` only counts adjusting, which a grasp that keeps losing its
     contacts never accumulates). The Grasp envs end at 8 s without a lift request (their
-    ``max_episode_seconds``); a lift requested before that runs to its end. ``math.inf``:
-    none."""
+    ``max_episode_seconds``); a lift requested before that runs to its end. ``math.inf``
+    (default): none."""
     control_period: float = 0.005
     """Time between two observations [s] (the sensor's 200 Hz), to count ``adjust_timeout``."""
 

@@ -1,6 +1,10 @@
 """Named variants of the reflex controller for comparisons (``module:attr`` benchmark specs).
 
     python scripts/benchmark.py --policies cfgd,policies.reflex.variants:cfgd_sliding
+
+The ``*grip*`` variants switch on the noise-robust rules that are off by default (a hold force
+above the sensor's detection edge, an averaged lift angle, a lift deadline; see
+docs/reflex_policy.md, "Where CFGD fails under a noisy sensor").
 """
 
 from __future__ import annotations
@@ -10,6 +14,9 @@ import math
 from policies.reflex.params import ReflexParams
 from policies.reflex.policy import ReflexPolicy
 
+RAISED_HOLD = {"squeeze_detect_margin": 2.0, "squeeze_force_max": 4.5, "lift_deadline": 7.5}
+"""Hold 2x the sensor's detection edge (at most 4.5 N) and lift by 7.5 s of the episode."""
+
 
 def cfgd_sliding() -> ReflexPolicy:
     """CFGD with pure sliding contacts while adjusting (``rolling = 0``, as in the paper)."""
@@ -17,16 +24,23 @@ def cfgd_sliding() -> ReflexPolicy:
 
 
 def cfgd_paper_grip() -> ReflexPolicy:
-    """CFGD as before the noise changes: a fixed 1 N hold, each sample's angle, no deadline."""
+    """CFGD with a fixed 1 N hold, each sample's angle and no deadline (the default CFGD)."""
     params = ReflexParams(squeeze_detect_margin=0.0, lift_window=1, lift_deadline=math.inf)
     return ReflexPolicy("cfgd", params)
 
 
 def cfgd_grip() -> ReflexPolicy:
-    """CFGD with the hold force raised above the detection edge, each sample's angle."""
-    return ReflexPolicy("cfgd", ReflexParams(squeeze_detect_margin=2.0, lift_window=1))
+    """CFGD with the raised hold force and the deadline, each sample's angle."""
+    return ReflexPolicy("cfgd", ReflexParams(**RAISED_HOLD, lift_window=1))
 
 
 def cfgd_grip_window() -> ReflexPolicy:
-    """CFGD with the raised hold force and the 16-sample averaged lift angle."""
-    return ReflexPolicy("cfgd", ReflexParams(squeeze_detect_margin=2.0, lift_window=16))
+    """CFGD with the raised hold force, the deadline and the 16-sample averaged lift angle."""
+    return ReflexPolicy("cfgd", ReflexParams(**RAISED_HOLD, lift_window=16))
+
+
+def cfgd_edge_grip_window() -> ReflexPolicy:
+    """:func:`cfgd_grip_window` raising the hold only after a contact faded out while it pressed
+    more than 1.5x the force held (``squeeze_edge_ratio = 1.5``)."""
+    params = ReflexParams(**RAISED_HOLD, squeeze_edge_ratio=1.5, lift_window=16)
+    return ReflexPolicy("cfgd", params)
