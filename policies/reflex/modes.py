@@ -61,9 +61,10 @@ class ReflexModes:
 
     Closing until every fingertip touches; then adjusting (or, with ``adjust=False``, the
     vanilla controller, the lift at once); back to closing when any contact is lost; the lift
-    once the measured mean angle stays below ``lift_angle`` for ``lift_steps`` samples with
-    every fingertip sensing contact, or once adjusting has lasted ``adjust_timeout``, or at the
-    first sample from ``lift_deadline`` on in which every fingertip touches.
+    once the measured mean angle (of the contacts averaged over ``lift_window`` samples) stays
+    below ``lift_angle`` for ``lift_steps`` samples with every fingertip sensing contact, or
+    once adjusting has lasted ``adjust_timeout``, or at the first sample from
+    ``lift_deadline`` on in which every fingertip touches.
 
     Args:
         params: Thresholds and debouncing.
@@ -126,7 +127,7 @@ class ReflexModes:
         mean_angle = lift_angle = math.nan
         if all(sensed) and all(self._touching):
             mean_angle = float(grasp_angles(points, normals).mean())
-            lift_angle = self._windowed_angle(points, normals)
+            lift_angle = mean_angle if p.lift_window == 1 else self._windowed_angle(points, normals)
         elif not all(self._touching):
             self._window.clear()
         self.mode = self._next_mode(lift_angle)
@@ -139,8 +140,6 @@ class ReflexModes:
         n = len(self._window)
         if n < self.params.lift_window:
             return math.nan
-        if n == 1:
-            return float(grasp_angles(*self._window[0]).mean())
         window_points, window_normals = zip(*self._window, strict=True)
         mean_points = np.sum(window_points, axis=0) / n
         return float(grasp_angles(mean_points, np.sum(window_normals, axis=0)).mean())

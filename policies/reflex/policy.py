@@ -306,8 +306,8 @@ class ReflexPolicy:
             return encode_action(np.zeros(self._n_joints), lift=True)
         pos = obs["fingertip_pos"]
         force = normal_force(obs["tactile_force"], obs["tactile_point"])
-        hold_force = None  # vanilla: the fixed squeeze_force, as before the raised hold
-        if self._field is not None:
+        hold_force = None  # squeeze_force; vanilla never raises it
+        if self._field is not None and self.params.squeeze_detect_margin > 0.0:
             hold_force = self._grips[env].update(decision.sensed, force)
         if decision.mode is Mode.ADJUSTING:
             linear, angular, weights = adjusting_twists(
