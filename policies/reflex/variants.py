@@ -44,3 +44,8 @@ def cfgd_edge_grip_window() -> ReflexPolicy:
     more than 1.5x the force held (``squeeze_edge_ratio = 1.5``)."""
     params = ReflexParams(**RAISED_HOLD, squeeze_edge_ratio=1.5, lift_window=16)
     return ReflexPolicy("cfgd", params)
+
+
+def pgd_grip_window() -> ReflexPolicy:
+    """PGD with :func:`cfgd_grip_window`'s settings."""
+    return ReflexPolicy("pgd", ReflexParams(**RAISED_HOLD, lift_window=16))
