@@ -8,7 +8,7 @@ from dataclasses import dataclass, fields
 from reflex_envs.checks import check_int, check_number
 from reflex_envs.envs.grasp_interface import CONTACT_THRESHOLD
 
-_COUNTS = ("contact_steps", "loss_steps", "lift_steps")
+_COUNTS = ("contact_steps", "loss_steps", "lift_steps", "lift_window")
 """Integer fields, each in [1, MAX_COUNT]."""
 MAX_COUNT = 1000
 """Largest debouncing count [samples] (5 s at 200 Hz)."""
@@ -29,11 +29,22 @@ _BOUNDS: dict[str, dict[str, float | bool]] = {
         ),
         _POSITIVE,
     ),
-    **dict.fromkeys(("squeeze_force", "squeeze_gain", "rolling", "rolling_weight"), {"low": 0.0}),
+    **dict.fromkeys(
+        (
+            "squeeze_force",
+            "squeeze_gain",
+            "squeeze_detect_margin",
+            "squeeze_edge_ratio",
+            "rolling",
+            "rolling_weight",
+        ),
+        {"low": 0.0},
+    ),
+    "squeeze_force_max": _POSITIVE,
     "valid_angle": {"low": 0.0, "high": math.pi, "high_open": True},
     "lift_angle": {**_POSITIVE, "high": math.pi, "high_open": True},
     "contact_prob": {**_POSITIVE, "high": 1.0, "high_open": True},
-    "adjust_timeout": {**_POSITIVE, "allow_inf": True},
+    **dict.fromkeys(("adjust_timeout", "lift_deadline"), {**_POSITIVE, "allow_inf": True}),
 }
 """Allowed range of each number field (SI units); fields not listed must be finite."""
 
@@ -70,6 +81,13 @@ class ReflexParams:
       ``lift_steps`` consecutive samples; ``adjust_timeout`` requests the lift of a stalled
       adjustment (the paper does not say when it gives up; its Fig. 9 shows PGD lifting).
 
+    Off by default, for a sensor whose detection needs more than ``squeeze_force`` or whose
+    location noise biases the angle (``policies.reflex.variants``): the held force raised above
+    the sensor's detection edge (``squeeze_detect_margin``, ``squeeze_edge_ratio``,
+    ``squeeze_force_max``; :mod:`policies.reflex.grip`), the lift criterion on contacts
+    averaged over ``lift_window`` samples (the paper tests each sample), and ``lift_deadline``,
+    the lift of a grasp still held late in the episode.
+
     Every field is checked on construction: a TypeError for a non-number (or a non-integer
     count), a ValueError outside its range (``_BOUNDS``; counts in [1, :data:`MAX_COUNT`]).
     """
@@ -96,6 +114,15 @@ class ReflexParams:
     hand's ~3 kN/m contact stiffness)."""
     squeeze_speed_max: float = 0.02
     """Bound on the force-regulating normal speed [m/s]."""
+    squeeze_detect_margin: float = 0.0
+    """Factor [-] on the sensor's detection edge: once a held contact has faded out, the held
+    force rises to this times the last normal force sensed before it faded
+    (:class:`~policies.reflex.grip.HoldForce`); 0 (default) always holds ``squeeze_force``."""
+    squeeze_edge_ratio: float = 0.0
+    """A faded contact counts as the detection edge only if its last sensed normal force
+    exceeded this times the force then held [-] (0: every faded contact counts)."""
+    squeeze_force_max: float = 4.5
+    """Bound on that raised hold force [N], below the lift test's 5 N grip."""
     rotation_speed: float = 1.0
     """W of eq. (5) [rad/s]: fingertip rotation speed that brings the contact back toward the
     reference point."""
@@ -126,9 +153,21 @@ class ReflexParams:
     """Consecutive samples without contact before a contact counts as lost."""
     lift_steps: int = 3
     """Consecutive samples the lift criterion must hold before the lift is requested."""
+    lift_window: int = 1
+    """Samples [-] whose contact points and normals are averaged before the lift criterion's
+    mean angle is computed (1, default: each sample alone, as in the paper). The angle of a noisy
+    normal is biased upward (with 10 deg of location noise a converged grasp measures
+    ~12 deg); averaging the vectors first removes most of that bias."""
     adjust_timeout: float = 3.0
     """Time in grasp adjustment [s] (summed over the episode) after which the lift is
     requested anyway; ``math.inf`` never gives up."""
+    lift_deadline: float = math.inf
+    """Episode time [s] from the first observation after which the lift is requested at the
+    first sample in which every fingertip touches, whatever the angle and the time spent
+    adjusting (``adjust_timeout`` only counts adjusting, which a grasp that keeps losing its
+    contacts never accumulates). The Grasp envs end at 8 s without a lift request (their
+    ``max_episode_seconds``); a lift requested before that runs to its end. ``math.inf``
+    (default): none."""
     control_period: float = 0.005
     """Time between two observations [s] (the sensor's 200 Hz), to count ``adjust_timeout``."""
 
@@ -139,3 +178,8 @@ class ReflexParams:
                 check_int(name, value, low=1, high=MAX_COUNT)
             else:
                 check_number(name, value, **_BOUNDS.get(f.name, {}))
+        if self.squeeze_force_max < self.squeeze_force:
+            raise ValueError(
+                f"ReflexParams.squeeze_force_max ({self.squeeze_force_max} N) must be at least "
+                f"squeeze_force ({self.squeeze_force} N)"
+            )
