@@ -61,3 +61,8 @@ def ppo_grasp() -> learned.LearnedPolicy:
 def ppo_grasp_22min() -> learned.LearnedPolicy:
     """The shipped PPO model of ReflexEnvs/Grasp-v0 after 22 min of training."""
     return learned.load("ppo_grasp_22min")
+
+
+def ppo_grasp_slippery() -> learned.LearnedPolicy:
+    """The shipped PPO model of ReflexEnvs/GraspSlippery-v0 after 55 min of training."""
+    return learned.load("ppo_grasp_slippery")

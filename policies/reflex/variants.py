@@ -49,3 +49,13 @@ def cfgd_edge_grip_window() -> ReflexPolicy:
 def pgd_grip_window() -> ReflexPolicy:
     """PGD with :func:`cfgd_grip_window`'s settings."""
     return ReflexPolicy("pgd", ReflexParams(**RAISED_HOLD, lift_window=16))
+
+
+def cfgd_deadline() -> ReflexPolicy:
+    """The default CFGD with only the lift deadline of :data:`RAISED_HOLD` (7.5 s)."""
+    return ReflexPolicy("cfgd", ReflexParams(lift_deadline=RAISED_HOLD["lift_deadline"]))
+
+
+def pgd_deadline() -> ReflexPolicy:
+    """The default PGD with only the lift deadline of :data:`RAISED_HOLD` (7.5 s)."""
+    return ReflexPolicy("pgd", ReflexParams(lift_deadline=RAISED_HOLD["lift_deadline"]))
