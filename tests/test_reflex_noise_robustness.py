@@ -160,8 +160,8 @@ def chattering_lift_sample(params: ReflexParams, samples: int) -> int | None:
 def test_the_lift_deadline_leaves_room_before_the_time_limit() -> None:
     """The Grasp envs end at 8 s (1600 samples) without a lift request; adjust_timeout counts
     only the time spent adjusting, which a chattering grasp never accumulates."""
-    p = ReflexParams(adjust_timeout=math.inf, lift_deadline=7.5)
+    p = ReflexParams(adjust_timeout=math.inf)  # the default deadline, 7.5 s
     k = chattering_lift_sample(p, 1600)
     assert k is not None and p.lift_deadline <= k * p.control_period < 8.0
-    never = ReflexParams(adjust_timeout=math.inf)  # the default: no deadline
+    never = ReflexParams(adjust_timeout=math.inf, lift_deadline=math.inf)  # the paper's rule
     assert chattering_lift_sample(never, 1600) is None

@@ -85,8 +85,8 @@ class ReflexParams:
     location noise biases the angle (``policies.reflex.variants``): the held force raised above
     the sensor's detection edge (``squeeze_detect_margin``, ``squeeze_edge_ratio``,
     ``squeeze_force_max``; :mod:`policies.reflex.grip`), the lift criterion on contacts
-    averaged over ``lift_window`` samples (the paper tests each sample), and ``lift_deadline``,
-    the lift of a grasp still held late in the episode.
+    averaged over ``lift_window`` samples (the paper tests each sample). On by default, and not
+    in the paper: ``lift_deadline``, the lift of a grasp still held late in the episode.
 
     Every field is checked on construction: a TypeError for a non-number (or a non-integer
     count), a ValueError outside its range (``_BOUNDS``; counts in [1, :data:`MAX_COUNT`]).
@@ -161,13 +161,13 @@ class ReflexParams:
     adjust_timeout: float = 3.0
     """Time in grasp adjustment [s] (summed over the episode) after which the lift is
     requested anyway; ``math.inf`` never gives up."""
-    lift_deadline: float = math.inf
+    lift_deadline: float = 7.5
     """Episode time [s] from the first observation after which the lift is requested at the
     first sample in which every fingertip touches, whatever the angle and the time spent
     adjusting (``adjust_timeout`` only counts adjusting, which a grasp that keeps losing its
     contacts never accumulates). The Grasp envs end at 8 s without a lift request (their
-    ``max_episode_seconds``); a lift requested before that runs to its end. ``math.inf``
-    (default): none."""
+    ``max_episode_seconds``); a lift requested before that runs to its end, so 7.5 s (default)
+    leaves 100 samples to find both contacts. ``math.inf``: none (the paper's rule)."""
     control_period: float = 0.005
     """Time between two observations [s] (the sensor's 200 Hz), to count ``adjust_timeout``."""
 

@@ -3,7 +3,7 @@
     python scripts/benchmark.py --policies cfgd,policies.reflex.variants:cfgd_sliding
 
 The ``*grip*`` variants switch on the noise-robust rules that are off by default (a hold force
-above the sensor's detection edge, an averaged lift angle, a lift deadline; see
+above the sensor's detection edge, an averaged lift angle; see
 docs/reflex_policy.md, "Where CFGD fails under a noisy sensor").
 """
 
@@ -14,8 +14,8 @@ import math
 from policies.reflex.params import ReflexParams
 from policies.reflex.policy import ReflexPolicy
 
-RAISED_HOLD = {"squeeze_detect_margin": 2.0, "squeeze_force_max": 4.5, "lift_deadline": 7.5}
-"""Hold 2x the sensor's detection edge (at most 4.5 N) and lift by 7.5 s of the episode."""
+RAISED_HOLD = {"squeeze_detect_margin": 2.0, "squeeze_force_max": 4.5}
+"""Hold 2x the sensor's detection edge (at most 4.5 N); the lift deadline is the default's."""
 
 
 def cfgd_sliding() -> ReflexPolicy:
@@ -24,7 +24,7 @@ def cfgd_sliding() -> ReflexPolicy:
 
 
 def cfgd_paper_grip() -> ReflexPolicy:
-    """CFGD with a fixed 1 N hold, each sample's angle and no deadline (the default CFGD)."""
+    """CFGD with a fixed 1 N hold, each sample's angle and no deadline (the paper's rules)."""
     params = ReflexParams(squeeze_detect_margin=0.0, lift_window=1, lift_deadline=math.inf)
     return ReflexPolicy("cfgd", params)
 
@@ -51,11 +51,6 @@ def pgd_grip_window() -> ReflexPolicy:
     return ReflexPolicy("pgd", ReflexParams(**RAISED_HOLD, lift_window=16))
 
 
-def cfgd_deadline() -> ReflexPolicy:
-    """The default CFGD with only the lift deadline of :data:`RAISED_HOLD` (7.5 s)."""
-    return ReflexPolicy("cfgd", ReflexParams(lift_deadline=RAISED_HOLD["lift_deadline"]))
-
-
-def pgd_deadline() -> ReflexPolicy:
-    """The default PGD with only the lift deadline of :data:`RAISED_HOLD` (7.5 s)."""
-    return ReflexPolicy("pgd", ReflexParams(lift_deadline=RAISED_HOLD["lift_deadline"]))
+def pgd_no_deadline() -> ReflexPolicy:
+    """The default PGD without the lift deadline (``lift_deadline = inf``: the paper's rules)."""
+    return ReflexPolicy("pgd", ReflexParams(lift_deadline=math.inf))
