@@ -6,7 +6,7 @@ Every server binds 127.0.0.1 on free ports; every wait is bounded.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import msgspec
 import numpy as np
@@ -84,11 +84,13 @@ def _stream(client: RobotClient, qdot: np.ndarray, seconds: float) -> float:
     return sent
 
 
-def _push(endpoint: str, frames: list[bytes]) -> None:
-    """Send raw frames to the command port from a separate peer."""
+def _push(endpoint: str, frames: list[bytes], arrived: Callable[[], bool]) -> None:
+    """Send raw frames to the command port from a separate peer, kept open until ``arrived()``
+    (its sockets close with zero linger, which drops frames not yet on the wire)."""
     with Probe(endpoint) as peer:
         for frame in frames:
             assert peer.push(frame)
+        assert until(arrived)
 
 
 def _read_on(client: RobotClient, state) -> None:
@@ -197,16 +199,19 @@ def test_bad_messages_are_rejected_counted_and_survived(
         packed(session="someone-else"),
         packed(client="intruder"),
     ]
-    _push(server.endpoint, frames)
-    assert until(lambda: server.counters["rejected_wrong_session"] == 1), server.counters
+    counted = server.counters
+    _push(
+        server.endpoint,
+        frames,
+        lambda: counted["rejected_wrong_session"] == 1 and counted["rejected_not_controller"] == 1,
+    )
     # Stale by age: a command answering a state older than the watchdog.
     old = client.wait_state(state.seq + 12)
     client.send_command(np.zeros(15), state.seq)
     # Replayed: once command #1000 is applied, the client's lower numbers are not.
     fresh = client.wait_state(old.seq)
     newer = CommandMessage(server.session, client.client_id, 1000, fresh.seq, np.zeros(15))
-    _push(server.endpoint, [codec.encode(newer)])
-    assert until(lambda: server.counters["commands_accepted"] == 1)
+    _push(server.endpoint, [codec.encode(newer)], lambda: server.counters["commands_accepted"] == 1)
     client.send_command(np.zeros(15), client.wait_state(fresh.seq).seq)
     with Probe(server.endpoint) as peer:
         reply = peer.send(b"\x92garbage")
