@@ -73,8 +73,9 @@ _VIEWS = tuple(
 )
 """(key, span in the flat buffer, shape or None for a vector) in the space's key order."""
 _QPOS, _QVEL, _TIP_POS = _SLICES["qpos"], _SLICES["qvel"], _SLICES["fingertip_pos"]
-_QUAT = tuple(slice(_SLICES["fingertip_quat"].start + 4 * k, _SLICES["fingertip_quat"].start
-                    + 4 * (k + 1)) for k in range(2))  # fmt: skip
+_QUAT_START = _SLICES["fingertip_quat"].start
+_QUAT = tuple(slice(_QUAT_START + 4 * k, _QUAT_START + 4 * k + 4) for k in range(2))
+"""Each fingertip's quaternion (w, x, y, z) in the flat buffer."""
 _PROB, _POINT, _FORCE = _SLICES["tactile_prob"], _SLICES["tactile_point"], _SLICES["tactile_force"]
 _CONTACT_POINT, _CONTACT_NORMAL = _SLICES["contact_point"], _SLICES["contact_normal"]
 
