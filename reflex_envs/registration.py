@@ -15,6 +15,32 @@ HARDWARE_ENDPOINT = "tcp://127.0.0.1:5555"
 """GraspHardware-v0's default robot server: loopback, base port 5555 (the hardware transport's
 defaults, here importable without the ``hardware`` extra)."""
 
+_THREE_FINGER = {"hand": "three_finger"}
+
+
+def _three_finger_specs() -> dict[str, dict[str, Any]]:
+    """Grasp3F-v0, Grasp3F{Box,Cylinder,Ellipsoid,Superquadric,Torus}-v0, Grasp3FSlippery-v0: the
+    two-finger ids' kwargs with ``hand="three_finger"``."""
+    families = ("", "Box", "Cylinder", "Ellipsoid", "Superquadric", "Torus")
+    objects = {"": {}, **{f: {"objects": (f.lower(),)} for f in families[1:]}}
+    specs = {
+        f"ReflexEnvs/Grasp3F{f}-v0": {
+            "entry_point": _GRASP,
+            "kwargs": {**objects[f], **_THREE_FINGER},
+        }
+        for f in families
+    }
+    specs["ReflexEnvs/Grasp3FSlippery-v0"] = {
+        "entry_point": _GRASP,
+        "kwargs": {**SLIPPERY, **_THREE_FINGER},
+    }
+    return specs
+
+
+SLIPPERY: dict[str, Any] = {"friction": 0.4, "disturbance": "shake"}
+"""GraspSlippery-v0's regime: slippery fingertips (sliding friction 0.4) and a shake after the
+hold."""
+
 ENV_SPECS: dict[str, dict[str, Any]] = {
     "ReflexEnvs/Antipodal-v0": {
         "entry_point": "reflex_envs.envs.antipodal:AntipodalEnv",
@@ -40,8 +66,11 @@ ENV_SPECS: dict[str, dict[str, Any]] = {
     # "Robustness"): slippery fingertips (sliding friction 0.4) and a shake after the hold.
     "ReflexEnvs/GraspSlippery-v0": {
         "entry_point": _GRASP,
-        "kwargs": {"friction": 0.4, "disturbance": "shake"},
+        "kwargs": dict(SLIPPERY),
     },
+    # A three-finger hand of the same fingers (docs/environments.md, "Three-finger hand"): the
+    # paper's set, one family each, the procedural families, and the slippery regime.
+    **_three_finger_specs(),
     # The same spaces over a robot connection (docs/hardware.md); a server must be running.
     "ReflexEnvs/GraspHardware-v0": {
         "entry_point": "reflex_envs.hardware.env:HardwareGraspEnv",

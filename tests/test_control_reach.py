@@ -68,5 +68,5 @@ def test_reach_converges_keeping_finger_separation_and_palm_orientation() -> Non
 def test_reach_needs_two_fingertips() -> None:
     model = build_controller_model()
     limits = default_limits(RobotInfo.from_model(model))
-    with pytest.raises(ValueError, match="two fingertip sites"):
+    with pytest.raises(ValueError, match="two or more fingertip sites"):
         Reach(MujocoKinematics(model), limits, fingertips=("fingertip1",))

@@ -1,4 +1,4 @@
-"""The env-facing bundle: eq. (6) on both fingertips and the eq. (9) reach, on one model."""
+"""The env-facing bundle: eq. (6) on every fingertip and the eq. (9) reach, on one model."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 from reflex_envs.control.kinematics.interface import GeomPair
 from reflex_envs.control.kinematics.mujoco_backend import MujocoKinematics
-from reflex_envs.control.limits.collision_pairs import DEFAULT_COLLISION_PAIRS
+from reflex_envs.control.limits.collision_pairs import collision_pairs as default_pairs
 from reflex_envs.control.limits.default_limits import default_limits
 from reflex_envs.control.qp import PIQP, QPResult, ReflexQP
 from reflex_envs.control.reach import Reach
@@ -17,21 +17,23 @@ from reflex_envs.control.tasks.angular_velocity_task import AngularVelocityTask
 from reflex_envs.control.tasks.linear_velocity_task import LinearVelocityTask
 from reflex_envs.control.tasks.posture_task import PostureTask
 from reflex_envs.control.tasks.site_velocity_task import clear_targets, set_targets
-from reflex_envs.sim.robot import FINGERTIPS, RobotInfo
-
-_NO_TWIST = np.zeros((2, 3))
-_NO_TWIST.flags.writeable = False
+from reflex_envs.sim.robot import ArmHand, RobotInfo
 
 
 class FingertipController:
     """Joint velocities [rad/s] for desired fingertip twists (eq. 6) and for the reach (eq. 9).
 
+    One linear and one angular velocity task per fingertip of the model's arm-hand (m of them,
+    in ``arm_hand.fingertips`` order).
+
     Args:
         model: The controller model (robot + table, no object), e.g.
             :func:`reflex_envs.sim.scene.build_controller_model`.
+        arm_hand: The arm-hand in ``model``; None finds it from the model's fingertip sites.
         horizon: Planning horizon H [s] of the position and collision limits.
         min_distance: Collision safety margin eps_Gamma [m].
-        collision_pairs: Geom name pairs kept apart.
+        collision_pairs: Geom name pairs kept apart; None for the arm-hand's
+            (:func:`~reflex_envs.control.limits.collision_pairs.collision_pairs`).
         damping: Weight of the joint velocity damping (keeps the QP strictly convex).
         solver: QP solver name (see :class:`~reflex_envs.control.ReflexQP`).
     """
@@ -39,50 +41,65 @@ class FingertipController:
     def __init__(
         self,
         model: mujoco.MjModel,
+        arm_hand: ArmHand | None = None,
         *,
         horizon: float = 0.05,
         min_distance: float = 0.003,
-        collision_pairs: Sequence[GeomPair] = DEFAULT_COLLISION_PAIRS,
+        collision_pairs: Sequence[GeomPair] | None = None,
         damping: float = 1e-6,
         solver: str = PIQP,
     ):
         self.model = model
-        self.robot = RobotInfo.from_model(model)
-        self.kinematics = MujocoKinematics(model)
+        self.robot = RobotInfo.from_model(model, arm_hand)
+        hand = self.robot.arm_hand
+        self.kinematics = MujocoKinematics(model, hand.joints)
+        pairs = default_pairs(hand) if collision_pairs is None else collision_pairs
         limits = default_limits(
-            self.robot, horizon=horizon, min_distance=min_distance, collision_pairs=collision_pairs
+            self.robot, horizon=horizon, min_distance=min_distance, collision_pairs=pairs
         )
-        self.linear_tasks = tuple(LinearVelocityTask(tip) for tip in FINGERTIPS)
-        self.angular_tasks = tuple(AngularVelocityTask(tip, weight=0.0) for tip in FINGERTIPS)
+        tips = hand.fingertips
+        self.linear_tasks = tuple(LinearVelocityTask(tip) for tip in tips)
+        self.angular_tasks = tuple(AngularVelocityTask(tip, weight=0.0) for tip in tips)
+        self._no_twist = np.zeros((len(tips), 3))
+        self._no_twist.flags.writeable = False
         self.qp = ReflexQP(
             self.kinematics,
             [*self.linear_tasks, *self.angular_tasks, PostureTask(damping)],
             limits,
             solver=solver,
         )
-        self.reach = Reach(self.kinematics, limits, solver=solver)
+        self.reach = Reach(
+            self.kinematics, limits, fingertips=tips, centre_weights=hand.centre_weights,
+            solver=solver,
+        )  # fmt: skip
 
     def track(
         self,
         q: np.ndarray,
         linear_world: np.ndarray,
         angular_world: np.ndarray | None = None,
-        angular_weights: Sequence[float] = (0.0, 0.0),
+        angular_weights: Sequence[float] | None = None,
     ) -> QPResult:
-        """One step of eq. (6): track both fingertips' world-frame velocities.
+        """One step of eq. (6): track every fingertip's world-frame velocities (m fingertips).
 
         Args:
-            q: Joint positions [rad], shape (15,).
-            linear_world: Fingertip linear velocities [m/s], world frame, shape (2, 3).
-            angular_world: Fingertip angular velocities [rad/s], world frame, shape (2, 3);
+            q: Joint positions [rad], shape (n_joints,) (15 for two fingers, 19 for three).
+            linear_world: Fingertip linear velocities [m/s], world frame, shape (m, 3).
+            angular_world: Fingertip angular velocities [rad/s], world frame, shape (m, 3);
                 None for zeros.
             angular_weights: The paper's alpha_i per fingertip (1 while the contact must be
-                rotated back into the valid region, else 0).
+                rotated back into the valid region, else 0); None for zeros.
         """
+        m = len(self.linear_tasks)
         linear = np.asarray(linear_world, dtype=float)
-        angular = _NO_TWIST if angular_world is None else np.asarray(angular_world, float)
-        if linear.shape != (2, 3) or angular.shape != (2, 3) or len(angular_weights) != 2:
-            raise ValueError("track needs (2, 3) velocities and two angular weights")
+        angular = self._no_twist if angular_world is None else np.asarray(angular_world, float)
+        if angular_weights is None:
+            angular_weights = (0.0,) * m
+        if linear.shape != (m, 3) or angular.shape != (m, 3) or len(angular_weights) != m:
+            raise ValueError(
+                f"track needs ({m}, 3) velocities and {m} angular weights (one per fingertip), "
+                f"got {linear.shape}, {angular.shape} and {len(angular_weights)}"
+            )
         set_targets(self.linear_tasks, linear)
         if angular_world is None:
             clear_targets(self.angular_tasks)

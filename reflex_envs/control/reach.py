@@ -1,8 +1,8 @@
 """The reach of eq. (9): move the fingertip centre to a target on the QP of eq. (6).
 
-Both fingertips' linear velocity tasks get the same world velocity, so the fingertip
-separation is kept (the fingers do not close while reaching), and an angular velocity task on
-the palm holds its orientation.
+Every fingertip's linear velocity task gets the same world velocity, so the fingertips keep
+their spacing (the fingers do not close while reaching), and an angular velocity task on the
+palm holds its orientation.
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ def reach_velocity(
 
     Args:
         target_world: x*, world frame [m], shape (3,).
-        centre_world: Fingertip centre (x1 + x2) / 2, world frame [m], shape (3,).
+        centre_world: Fingertip centre (x1 + x2) / 2 (a weighted mean for more fingertips),
+            world frame [m], shape (3,).
         gain: Convergence rate [1/s].
         max_speed: Speed cap [m/s].
 
@@ -58,7 +59,9 @@ class Reach:
     Args:
         kinematics: The controller's kinematics backend.
         limits: The QP's limits (e.g. :func:`~reflex_envs.control.default_limits`).
-        fingertips: The two fingertip sites whose centre reaches the target.
+        fingertips: The fingertip sites (two or more) whose centre reaches the target.
+        centre_weights: Each fingertip's weight in that centre (summing to 1); None for the
+            plain mean (e.g. :attr:`reflex_envs.sim.robot.ArmHand.centre_weights`).
         palm_site: The site whose orientation is held.
         gain: Reach rate [1/s] of eq. (9).
         max_speed: Cap on the fingertip centre's speed [m/s].
@@ -74,6 +77,7 @@ class Reach:
         limits: Sequence[Limit],
         *,
         fingertips: Sequence[str] = FINGERTIPS,
+        centre_weights: Sequence[float] | None = None,
         palm_site: str = "palm_site",
         gain: float = 3.0,
         max_speed: float = 0.3,
@@ -82,8 +86,14 @@ class Reach:
         damping: float = 1e-3,
         solver: str = PIQP,
     ):
-        if len(fingertips) != 2:
-            raise ValueError(f"the reach needs two fingertip sites, got {list(fingertips)}")
+        if len(fingertips) < 2:
+            raise ValueError(f"the reach needs two or more fingertip sites, got {list(fingertips)}")
+        m = len(fingertips)
+        weights = (1.0 / m,) * m if centre_weights is None else tuple(map(float, centre_weights))
+        if len(weights) != m or min(weights) < 0.0 or abs(sum(weights) - 1.0) > 1e-12:
+            raise ValueError(f"centre_weights must be {m} weights >= 0 summing to 1, got "
+                             f"{centre_weights!r}")  # fmt: skip
+        self.centre_weights = weights
         if not (gain > 0.0 and max_speed > 0.0 and palm_gain >= 0.0):
             raise ValueError("the reach needs gain > 0, max_speed > 0 and palm_gain >= 0")
         self.gain = float(gain)
@@ -99,10 +109,14 @@ class Reach:
         )
 
     def fingertip_centre(self, q: np.ndarray) -> np.ndarray:
-        """(x1 + x2) / 2 at joint positions q, world frame [m], shape (3,)."""
+        """sum_i w_i x_i (:attr:`centre_weights`; (x1 + x2) / 2 for two fingertips) at joint
+        positions q, world frame [m], shape (3,)."""
         kinematics = self.qp.kinematics
         kinematics.update(q)
-        return sum(kinematics.site_position(t.site) for t in self.fingertip_tasks) / 2.0
+        return sum(
+            w * kinematics.site_position(t.site)
+            for w, t in zip(self.centre_weights, self.fingertip_tasks, strict=True)
+        )
 
     def step(
         self,

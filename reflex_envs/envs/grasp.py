@@ -1,4 +1,5 @@
-"""ReflexEnvs/Grasp-v0 and its variants: the simulated 15-DoF arm-hand closing on an object."""
+"""ReflexEnvs/Grasp-v0 and its variants: the simulated arm-hand (two or three fingers) closing on
+an object."""
 
 from __future__ import annotations
 
@@ -54,7 +55,7 @@ from reflex_envs.sim.objects import (
     add_object,
 )
 from reflex_envs.sim.physics import PhysicsDiverged, hold_configuration, step_joint_velocity
-from reflex_envs.sim.robot import JOINTS, RobotInfo
+from reflex_envs.sim.robot import TWO_FINGER, ArmHand, RobotInfo, arm_hand_named
 from reflex_envs.sim.scene import build_controller_model, robot_scene_spec
 
 HOME_ARM = np.array([0.2442, 0.3613, 2.7839, -1.4274, 0.1265, -1.3755, 3.0248])
@@ -64,21 +65,22 @@ PALM_DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 """World-from-palm rotation of the pre-grasp: palm x (approach) down, palm y along world y."""
 
 
-def home_configuration(config: GraspTaskConfig) -> np.ndarray:
-    """Joint positions [rad]: the arm at :data:`HOME_ARM`, the fingers pre-shaped open so the
-    fingertips face each other (MCP = -opening, PIP = +opening)."""
-    q = np.zeros(len(JOINTS))
+def home_configuration(config: GraspTaskConfig, arm_hand: ArmHand = TWO_FINGER) -> np.ndarray:
+    """Joint positions [rad] (``arm_hand.joints``): the arm at :data:`HOME_ARM`, every finger
+    pre-shaped open so the fingertips face the other side (MCP = -opening, PIP = +opening)."""
+    joints = arm_hand.joints
+    q = np.zeros(len(joints))
     q[:7] = HOME_ARM
-    for finger in (1, 2):
-        q[JOINTS.index(f"finger{finger}_mcp")] = -config.finger_opening
-        q[JOINTS.index(f"finger{finger}_pip")] = config.finger_opening
+    for finger in arm_hand.fingers:
+        q[joints.index(f"finger{finger}_mcp")] = -config.finger_opening
+        q[joints.index(f"finger{finger}_pip")] = config.finger_opening
     return q
 
 
 @lru_cache(maxsize=32)
-def _scene_model(obj: ObjectSpec) -> mujoco.MjModel:
+def _scene_model(obj: ObjectSpec, arm_hand: ArmHand = TWO_FINGER) -> mujoco.MjModel:
     """The robot, table and ``obj`` compiled once per object spec (MjSpec composition)."""
-    spec = robot_scene_spec()
+    spec = robot_scene_spec(arm_hand=arm_hand)
     add_object(spec, obj, pos=np.zeros(3), quat=np.array([1.0, 0.0, 0.0, 0.0]))
     return spec.compile()
 
@@ -87,8 +89,13 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     """The arm-hand closes on an object from an imprecise pre-grasp, sensing only by touch.
 
     Lee et al.'s simulation study (Sec. IV-C): a 7-DoF arm with an 8-DoF two-finger hand and
-    10 mm spherical tactile fingertips. Each reset draws an object (``objects``, ``sizes``) and a
-    pose from ``env.np_random``, and reaches (eq. 9, through the joint-space QP) to a pre-closure
+    10 mm spherical tactile fingertips; ``hand="three_finger"`` swaps in a 12-DoF three-finger
+    hand of the same fingers (fingers 1 and 3 side by side, finger 2 opposing them; see
+    docs/environments.md). Shapes below are the two-finger hand's; with three fingers the
+    joint entries have 19 rows, the fingertip entries 3, and the action 20 entries.
+
+    Each reset draws an object (``objects``, ``sizes``) and a pose from ``env.np_random``, and
+    reaches (eq. 9, through the joint-space QP) to a pre-closure
     configuration whose target carries the paper's perception error, scaled by
     ``pregrasp_error``: boxes rotated about the vertical, cylinders offset horizontally,
     ellipsoids vertically. The fingers are open and not touching; closing them makes contact.
@@ -167,6 +174,8 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         tactile_noise_scale: factor on every magnitude of the ``tactile_noise`` model (0: ideal
             sensor, 1: the model as given, 2: twice as noisy; rate and latency unchanged).
         disturbance: "none", "shake" or "wrench" (after the lift test's hold).
+        hand: "two_finger" (the paper's) or "three_finger"
+            (:data:`~reflex_envs.sim.robot.HANDS`).
 
     Ranges are drawn from ``env.np_random`` at reset after the object and its pose (friction,
     then mass scale); numbers draw nothing, so the default regime's episodes are unchanged.
@@ -192,12 +201,14 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         mass_scale: Value = 1.0,
         tactile_noise_scale: float = 1.0,
         disturbance: str = "none",
+        hand: str = "two_finger",
     ) -> None:
         EzPickle.__init__(
             self, objects, sizes, tactile_noise, pregrasp_error, max_episode_seconds,
             render_mode, width, height, config, friction, mass_scale, tactile_noise_scale,
-            disturbance,
+            disturbance, hand,
         )  # fmt: skip
+        self.arm_hand = arm_hand_named(hand)
         self.families = check_families(objects)
         self.sizes = check_sizes(sizes, self.families)
         self.pregrasp_error = check_number(
@@ -219,13 +230,15 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self.disturbance = check_disturbance(disturbance)
         noise = scale_noise(make_tactile_noise(tactile_noise), tactile_noise_scale)
         self.config = config or GraspTaskConfig()
-        self.controller = FingertipController(build_controller_model())
+        self.controller = FingertipController(
+            build_controller_model(self.arm_hand), self.arm_hand
+        )
         self.robot: RobotInfo = self.controller.robot
         self.sensor = TactileSensor(noise, self.robot.fingertip_radius)
         self.dt = self.config.substeps * self.controller.model.opt.timestep
         lift_phases(self.config, self.dt, self.disturbance)  # phase times in whole steps
         self.observation_space = grasp_observation_space(self.robot)
-        self.action_space = grasp_action_space()
+        self.action_space = grasp_action_space(self.robot.nq)
 
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
@@ -243,7 +256,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         rng = self.np_random
         setup = sample_setup(rng, self.families, self.sizes, self.pregrasp_error, self.config)
         self.setup = setup
-        pristine = _scene_model(setup.obj)
+        pristine = _scene_model(setup.obj, self.arm_hand)
         self._object_body = pristine.body(OBJECT_BODY).id
         self._friction, self._mass_scale = self.regime.sample(rng)
         self.model = regime_model(pristine, self._regime_models, setup.obj,
@@ -256,7 +269,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self.data.qpos[self.robot.qpos_adr] = q
         hold_configuration(self.model, self.data, self.robot)
         for _ in range(self.config.settle_steps):
-            step_joint_velocity(self.model, self.data, self.robot, np.zeros(len(JOINTS)),
+            step_joint_velocity(self.model, self.data, self.robot, np.zeros(self.robot.nq),
                                 self.config.substeps)  # fmt: skip
         self.data.time = 0.0
         self.sensor.reset(np.random.default_rng(rng.integers(2**63)))
@@ -266,7 +279,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         ideal = ideal_reading(self.model, self.data, self.robot)
         true_contact = in_contact(ideal.prob)
         self._true_angle = self._true_mean_angle(ideal, true_contact)
-        self._last_touch = (float("nan"), -np.inf)  # last true angle with both contacts, time
+        self._last_touch = (float("nan"), -np.inf)  # last true angle with all contacts, time
         self._reading = self.sensor(ideal, 0.0)
         self._obs = grasp_observation(self.data, self.robot, self._reading)
         self._qp_status = "ok"
@@ -280,7 +293,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         target, then down to it, with the palm held pointing down.
         """
         c = self.config
-        q = home_configuration(self.config)
+        q = home_configuration(self.config, self.arm_hand)
         above = setup.reach_target.copy()
         above[2] = max(above[2], setup.position[2] + setup.obj.rest_height + c.palm_clearance)
         q_min, q_max = self.robot.q_min, self.robot.q_max
@@ -385,7 +398,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
 
     # ------------------------------------------------------------------ lift test
     def _start_lift(self) -> None:
-        self._lift = LiftRun(self.config, self.dt, self.disturbance)
+        self._lift = self._lift_run()
         measured = measured_mean_angle(self._obs)
         angle = self._true_angle
         last_angle, last_time = self._last_touch
@@ -398,10 +411,13 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             "object_displacement_m": self._object_displacement(),
         }
 
+    def _lift_run(self) -> LiftRun:
+        return LiftRun(self.config, self.dt, self.disturbance, self.arm_hand.opposition)
+
     def _episode_metrics(self) -> dict[str, Any]:
         metrics: dict[str, Any] = {"is_success": False}
         metrics.update(dict.fromkeys(LIFT_METRIC_KEYS, float("nan")))
-        outcome = LiftRun(self.config, self.dt, self.disturbance) if self._lift is None else None
+        outcome = self._lift_run() if self._lift is None else None
         metrics.update((outcome or self._lift).metrics)
         metrics.update(self._lift_metrics)
         metrics["object_family"] = self.setup.obj.family
@@ -419,15 +435,15 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         return math.sqrt(offset.dot(offset))  # np.linalg.norm's arithmetic, less dispatch
 
     def _true_mean_angle(self, ideal: TactileReading, true_contact: np.ndarray) -> float:
-        """Mean of phi_1, phi_2 [rad] from the true contacts (``true_contact``: in_contact of
-        the reading); NaN unless both fingertips touch."""
+        """Mean of phi_1 .. phi_m [rad] from the true contacts (``true_contact``: in_contact of
+        the reading); NaN unless every fingertip touches."""
         if not all(true_contact.tolist()):
             return float("nan")
         points, normals = contacts_in_world(self.data, self.robot, ideal.point)
         return float(grasp_angles(points, normals).mean())
 
     def _info(self, true_contact: np.ndarray) -> dict[str, Any]:
-        """The step's info; ``true_contact``: per fingertip, truly touching (bool (2,))."""
+        """The step's info; ``true_contact``: per fingertip, truly touching (bool (m,))."""
         adr = self._object_qpos_adr
         angle = self._true_angle
         return {

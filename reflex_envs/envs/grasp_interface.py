@@ -3,9 +3,11 @@ policies, the wrappers and the benchmark.
 
 * Observation: :func:`grasp_observation_space` (built by
   :func:`reflex_envs.envs.grasp_observation.grasp_observation`).
-* Action: :func:`grasp_action_space`, ``Box(-1, 1, (16,), float32)``: ``a[:15]`` the joint
-  velocities as fractions of each joint's velocity limit, ``a[LIFT_INDEX] > 0`` the lift request
-  (:func:`encode_action`, :func:`decode_action`).
+* Action: :func:`grasp_action_space`, ``Box(-1, 1, (n + 1,), float32)`` for an arm-hand of n
+  joints (16 for the two-finger hand, 20 for the three-finger one): ``a[:n]`` the joint
+  velocities as fractions of each joint's velocity limit, ``a[n] > 0`` (the last entry) the lift
+  request (:func:`encode_action`, :func:`decode_action`).
+* Observation shapes follow the arm-hand: (n,) joints, (m, 3) / (m, 4) / (m,) per fingertip.
 * Touch: a fingertip senses contact when its ``tactile_prob`` exceeds
   :data:`CONTACT_THRESHOLD`; :func:`measured_mean_angle` is the grasp angle a policy can see.
 * Metrics: the keys of the final ``info`` of an episode (:data:`EPISODE_METRIC_KEYS`).
@@ -20,12 +22,12 @@ from gymnasium import spaces
 
 from reflex_envs.geometry import grasp_angles
 from reflex_envs.sensors.reading import FORCE_RANGE
-from reflex_envs.sim.robot import JOINTS, RobotInfo
+from reflex_envs.sim.robot import TWO_FINGER, RobotInfo
 
-N_JOINTS = len(JOINTS)
-"""Commanded joints: arm joints 1-7, then (splay, MCP, PIP, DIP) x 2."""
+N_JOINTS = TWO_FINGER.n_joints
+"""Commanded joints of the two-finger hand: arm joints 1-7, then (splay, MCP, PIP, DIP) x 2."""
 LIFT_INDEX = N_JOINTS
-"""Index of the lift request in the action (the last entry)."""
+"""Index of the lift request in the two-finger hand's action (its last entry)."""
 CONTACT_THRESHOLD = 0.5
 """A fingertip senses (or, for the ideal reading, truly has) contact when its contact
 probability exceeds this [-]."""
@@ -70,43 +72,52 @@ those it has)."""
 
 
 def grasp_observation_space(robot: RobotInfo) -> spaces.Dict:
-    """The ``Dict`` of float32 ``Box``es of every Grasp env (sim and hardware)."""
+    """The ``Dict`` of float32 ``Box``es of every Grasp env (sim and hardware), for the
+    arm-hand of ``robot``: n joints, m fingertips (15 and 2, or 19 and 3)."""
     q_low = (robot.q_min - JOINT_MARGIN).astype(np.float32)
     q_high = (robot.q_max + JOINT_MARGIN).astype(np.float32)
     radius = np.float32(1.01 * robot.fingertip_radius)
-    box, f32, n = spaces.Box, np.float32, N_JOINTS
+    box, f32, n, m = spaces.Box, np.float32, robot.nq, robot.n_fingertips
     return spaces.Dict(
         {
             "qpos": box(q_low, q_high, dtype=f32),
             "qvel": box(-SPEED_BOUND, SPEED_BOUND, (n,), f32),
-            "fingertip_pos": box(-POSITION_BOUND, POSITION_BOUND, (2, 3), f32),
-            "fingertip_quat": box(-1.0, 1.0, (2, 4), f32),
-            "tactile_prob": box(0.0, 1.0, (2,), f32),
-            "tactile_point": box(-radius, radius, (2, 3), f32),
-            "tactile_force": box(-FORCE_RANGE, FORCE_RANGE, (2, 3), f32),
-            "contact_point": box(-POSITION_BOUND, POSITION_BOUND, (2, 3), f32),
-            "contact_normal": box(-1.0, 1.0, (2, 3), f32),
+            "fingertip_pos": box(-POSITION_BOUND, POSITION_BOUND, (m, 3), f32),
+            "fingertip_quat": box(-1.0, 1.0, (m, 4), f32),
+            "tactile_prob": box(0.0, 1.0, (m,), f32),
+            "tactile_point": box(-radius, radius, (m, 3), f32),
+            "tactile_force": box(-FORCE_RANGE, FORCE_RANGE, (m, 3), f32),
+            "contact_point": box(-POSITION_BOUND, POSITION_BOUND, (m, 3), f32),
+            "contact_normal": box(-1.0, 1.0, (m, 3), f32),
         }
     )
 
 
-def grasp_action_space() -> spaces.Box:
-    """``Box(-1, 1, (16,), float32)``: joint velocity fractions, then the lift request."""
-    return spaces.Box(-1.0, 1.0, (N_JOINTS + 1,), np.float32)
+def grasp_action_space(n_joints: int = N_JOINTS) -> spaces.Box:
+    """``Box(-1, 1, (n_joints + 1,), float32)``: joint velocity fractions, then the lift request
+    (16 entries for the two-finger hand, 20 for the three-finger one)."""
+    return spaces.Box(-1.0, 1.0, (n_joints + 1,), np.float32)
 
 
 def encode_action(qdot_fraction: np.ndarray, lift: bool) -> np.ndarray:
-    """The (16,) float32 action: ``qdot_fraction`` (15,) (joint velocity / its limit, in
-    [-1, 1]) and the lift request as +1 (lift) or -1."""
-    action = np.empty(N_JOINTS + 1, dtype=np.float32)
-    action[:LIFT_INDEX] = qdot_fraction
-    action[LIFT_INDEX] = 1.0 if lift else -1.0
+    """The (n + 1,) float32 action: ``qdot_fraction`` (n,) (joint velocity / its limit, in
+    [-1, 1]; n = 15 for the two-finger hand, 19 for the three-finger one) and the lift request
+    as +1 (lift) or -1."""
+    qdot_fraction = np.asarray(qdot_fraction)
+    n = qdot_fraction.shape[0] if qdot_fraction.ndim == 1 else -1
+    if n < 1:
+        raise ValueError(f"qdot_fraction must be a vector of joint velocity fractions, got shape "
+                         f"{qdot_fraction.shape}")  # fmt: skip
+    action = np.empty(n + 1, dtype=np.float32)
+    action[:n] = qdot_fraction
+    action[n] = 1.0 if lift else -1.0
     return action
 
 
 def decode_action(action: np.ndarray) -> tuple[np.ndarray, bool]:
-    """The joint velocity fractions (15,) and the lift request of a (16,) action."""
-    return action[:LIFT_INDEX], bool(action[LIFT_INDEX] > 0.0)
+    """The joint velocity fractions (n,) and the lift request (the last entry) of an (n + 1,)
+    action."""
+    return action[:-1], bool(action[-1] > 0.0)
 
 
 def in_contact(prob: np.ndarray, threshold: float = CONTACT_THRESHOLD) -> np.ndarray:
@@ -117,8 +128,9 @@ def in_contact(prob: np.ndarray, threshold: float = CONTACT_THRESHOLD) -> np.nda
 def measured_mean_angle(
     observation: Mapping[str, np.ndarray], threshold: float = CONTACT_THRESHOLD
 ) -> float:
-    """Mean of phi_1, phi_2 [rad] from the observed ``contact_point`` / ``contact_normal``
-    (world frame); NaN unless both fingertips sense contact (``tactile_prob`` > ``threshold``)."""
+    """Mean of phi_1 .. phi_m [rad] from the observed ``contact_point`` / ``contact_normal``
+    (world frame); NaN unless every fingertip senses contact (``tactile_prob`` >
+    ``threshold``)."""
     if not np.all(in_contact(observation["tactile_prob"], threshold)):
         return float("nan")
     return float(grasp_angles(observation["contact_point"], observation["contact_normal"]).mean())

@@ -7,11 +7,13 @@ simulator only through the fingertip poses, forward kinematics of ``qpos`` in ``
 from __future__ import annotations
 
 import math
+from functools import lru_cache
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
-from reflex_envs.envs.grasp_interface import FORCE_RANGE, N_JOINTS
+from reflex_envs.envs.grasp_interface import FORCE_RANGE
 from reflex_envs.sensors import TactileReading
 from reflex_envs.sim.robot import RobotInfo
 
@@ -21,13 +23,14 @@ def contacts_in_world(
 ) -> tuple[np.ndarray, np.ndarray]:
     """World-frame contact points [m] and unit normals (out of the fingertip, into the object).
 
-    ``point_local`` (2, 3) are contact points in the fingertip frames; rows of zeros (no
+    ``point_local`` (m, 3) are contact points in the fingertip frames; rows of zeros (no
     contact) give zero points and normals.
     """
-    if not point_local.any():  # no contact: what the general path gives, without its work
-        return np.zeros((2, 3)), np.zeros((2, 3))
     ids = robot.fingertip_site_ids
-    rot = data.site_xmat[ids].reshape(2, 3, 3)
+    m = len(ids)
+    if not point_local.any():  # no contact: what the general path gives, without its work
+        return np.zeros((m, 3)), np.zeros((m, 3))
+    rot = data.site_xmat[ids].reshape(m, 3, 3)
     offset = np.einsum("kij,kj->ki", rot, point_local).tolist()  # einsum: its summation order
     # Plain floats: np.linalg.norm's sequential sum and numpy's elementwise IEEE arithmetic.
     points, normals = [], []
@@ -42,19 +45,20 @@ def contacts_in_world(
     return np.array(points), np.array(normals)
 
 
-def _layout(n_joints: int) -> tuple[tuple[str, int, int, tuple[int, ...]], ...]:
+def _layout(n_joints: int, m: int) -> tuple[tuple[str, int, int, tuple[int, ...]], ...]:
     """(key, start, stop, shape) of every observation entry in one flat buffer (the shapes of
-    :func:`~reflex_envs.envs.grasp_interface.grasp_observation_space`)."""
+    :func:`~reflex_envs.envs.grasp_interface.grasp_observation_space`), for ``n_joints`` joints
+    and ``m`` fingertips."""
     shapes = {
         "qpos": (n_joints,),
         "qvel": (n_joints,),
-        "fingertip_pos": (2, 3),
-        "fingertip_quat": (2, 4),
-        "tactile_prob": (2,),
-        "tactile_point": (2, 3),
-        "tactile_force": (2, 3),
-        "contact_point": (2, 3),
-        "contact_normal": (2, 3),
+        "fingertip_pos": (m, 3),
+        "fingertip_quat": (m, 4),
+        "tactile_prob": (m,),
+        "tactile_point": (m, 3),
+        "tactile_force": (m, 3),
+        "contact_point": (m, 3),
+        "contact_normal": (m, 3),
     }
     layout, start = [], 0
     for key, shape in shapes.items():
@@ -64,20 +68,28 @@ def _layout(n_joints: int) -> tuple[tuple[str, int, int, tuple[int, ...]], ...]:
     return tuple(layout)
 
 
-_LAYOUT = _layout(N_JOINTS)
-_SIZE = _LAYOUT[-1][2]
-_SLICES = {key: slice(start, stop) for key, start, stop, _ in _LAYOUT}
-_VIEWS = tuple(
-    (key, slice(start, stop), shape if len(shape) > 1 else None)
-    for key, start, stop, shape in _LAYOUT
-)
-"""(key, span in the flat buffer, shape or None for a vector) in the space's key order."""
-_QPOS, _QVEL, _TIP_POS = _SLICES["qpos"], _SLICES["qvel"], _SLICES["fingertip_pos"]
-_QUAT_START = _SLICES["fingertip_quat"].start
-_QUAT = tuple(slice(_QUAT_START + 4 * k, _QUAT_START + 4 * k + 4) for k in range(2))
-"""Each fingertip's quaternion (w, x, y, z) in the flat buffer."""
-_PROB, _POINT, _FORCE = _SLICES["tactile_prob"], _SLICES["tactile_point"], _SLICES["tactile_force"]
-_CONTACT_POINT, _CONTACT_NORMAL = _SLICES["contact_point"], _SLICES["contact_normal"]
+class _Buffer(NamedTuple):
+    """The flat buffer's size, its spans and the views of one observation layout."""
+
+    size: int
+    slices: dict[str, slice]
+    views: tuple[tuple[str, slice, tuple[int, ...] | None], ...]
+    """(key, span in the flat buffer, shape or None for a vector) in the space's key order."""
+    quat: tuple[slice, ...]
+    """Each fingertip's quaternion (w, x, y, z) in the flat buffer."""
+
+
+@lru_cache(maxsize=8)
+def _buffer(n_joints: int, m: int) -> _Buffer:
+    layout = _layout(n_joints, m)
+    slices = {key: slice(start, stop) for key, start, stop, _ in layout}
+    views = tuple(
+        (key, slice(start, stop), shape if len(shape) > 1 else None)
+        for key, start, stop, shape in layout
+    )
+    quat_start = slices["fingertip_quat"].start
+    quat = tuple(slice(quat_start + 4 * k, quat_start + 4 * k + 4) for k in range(m))
+    return _Buffer(layout[-1][2], slices, views, quat)
 
 
 def grasp_observation(
@@ -89,25 +101,28 @@ def grasp_observation(
     The entries are float32 views of one new array per call (one conversion instead of nine).
     """
     ids = robot.fingertip_site_ids
-    flat = np.empty(_SIZE)
-    flat[_QPOS] = data.qpos[robot.qpos_adr]
-    flat[_QVEL] = data.qvel[robot.dof_adr]
-    flat[_TIP_POS] = data.site_xpos[ids].ravel()
+    buffer = _buffer(len(robot.qpos_adr), len(ids))
+    at = buffer.slices
+    flat = np.empty(buffer.size)
+    flat[at["qpos"]] = data.qpos[robot.qpos_adr]
+    flat[at["qvel"]] = data.qvel[robot.dof_adr]
+    flat[at["fingertip_pos"]] = data.site_xpos[ids].ravel()
     site_xmat = data.site_xmat
-    for quat, site in zip(_QUAT, ids.tolist(), strict=True):
+    for quat, site in zip(buffer.quat, ids.tolist(), strict=True):
         mujoco.mju_mat2Quat(flat[quat], site_xmat[site])
-    flat[_PROB] = reading.prob
-    flat[_POINT] = reading.point.ravel()
+    flat[at["tactile_prob"]] = reading.prob
+    flat[at["tactile_point"]] = reading.point.ravel()
     # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
-    np.minimum(np.maximum(reading.force.ravel(), -FORCE_RANGE), FORCE_RANGE, out=flat[_FORCE])
+    force = flat[at["tactile_force"]]
+    np.minimum(np.maximum(reading.force.ravel(), -FORCE_RANGE), FORCE_RANGE, out=force)
     if reading.point.any():  # contacts_in_world gives zeros without a contact point
         points, normals = contacts_in_world(data, robot, reading.point)
-        flat[_CONTACT_POINT] = points.ravel()
-        flat[_CONTACT_NORMAL] = normals.ravel()
+        flat[at["contact_point"]] = points.ravel()
+        flat[at["contact_normal"]] = normals.ravel()
     else:
-        flat[_CONTACT_POINT.start : _CONTACT_NORMAL.stop] = 0.0
+        flat[at["contact_point"].start : at["contact_normal"].stop] = 0.0
     flat32 = flat.astype(np.float32)
     return {
         key: flat32[span] if shape is None else flat32[span].reshape(shape)
-        for key, span, shape in _VIEWS
+        for key, span, shape in buffer.views
     }

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from reflex_envs.envs.disturbance import SlipMonitor, WrenchRamp
+from reflex_envs.envs.grasp_axis import PINCH, Opposition, distance_to_fingertips
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.lift_test import LiftTest
 
@@ -24,18 +25,21 @@ RAMPS = ("pull", "twist")
 class LiftRun:
     """One lift test: its commands step by step, and the outcome metrics it measures.
 
-    Metrics (:attr:`metrics`): ``hold_slip_mm`` (the object's motion relative to the fingertip
-    midpoint over the hold [mm]), ``disturbance_survived`` (None without a disturbance; False
-    when the lift already failed), ``resisted_force_n`` and ``resisted_torque_nm`` (with
-    "wrench": the largest ramp value before the object slipped, the ramp's maximum if it never
-    did, 0 when the lift failed; None otherwise). A failed lift ends the test after the hold.
+    Metrics (:attr:`metrics`): ``hold_slip_mm`` (the object's motion relative to the fingertips'
+    centroid over the hold [mm]; the midpoint of two), ``disturbance_survived`` (None without a
+    disturbance; False when the lift already failed), ``resisted_force_n`` and
+    ``resisted_torque_nm`` (with "wrench": the largest ramp value before the object slipped, the
+    ramp's maximum if it never did, 0 when the lift failed; None otherwise). A failed lift ends the
+    test after the hold.
     """
 
-    def __init__(self, config: GraspTaskConfig, dt: float, disturbance: str) -> None:
+    def __init__(
+        self, config: GraspTaskConfig, dt: float, disturbance: str, opposition: Opposition = PINCH
+    ) -> None:
         self.config = config
-        self.test = LiftTest(config, dt, disturbance)
+        self.test = LiftTest(config, dt, disturbance, opposition)
         self.disturbance = disturbance
-        self.ramp = WrenchRamp(config, dt)
+        self.ramp = WrenchRamp(config, dt, opposition)
         self.monitor = SlipMonitor(config.slip_distance, config.slip_angle)
         self.lift_success: bool | None = None
         """Verdict of the lift at the end of the hold; None before."""
@@ -72,23 +76,20 @@ class LiftRun:
 
     def held(self, object_pos: np.ndarray, tips: np.ndarray, rest_z: float) -> bool:
         """The object's centre is ``success_height`` above its resting height ``rest_z`` [m]
-        and within ``success_between_tips`` of the segment between the fingertip centres."""
+        and within ``success_between_tips`` of the fingertip centres' hull (the segment between
+        two, the triangle of three; :func:`~reflex_envs.envs.grasp_axis.distance_to_fingertips`)."""
         c = self.config
         raised = object_pos[2] - rest_z >= c.success_height
-        seg = tips[1] - tips[0]
-        # min/max: np.clip's value; sqrt(v.dot(v)): np.linalg.norm's arithmetic, less dispatch
-        s = min(max(float(np.dot(object_pos - tips[0], seg) / np.dot(seg, seg)), 0.0), 1.0)
-        offset = object_pos - (tips[0] + s * seg)
-        return bool(raised and math.sqrt(offset.dot(offset)) <= c.success_between_tips)
+        return bool(raised and distance_to_fingertips(object_pos, tips) <= c.success_between_tips)
 
     def observe(
         self, object_pos: np.ndarray, object_quat: np.ndarray, tips: np.ndarray, rest_z: float
     ) -> None:
         """Verdicts after the step's physics, from the object's pose (world), the fingertip
-        centres (2, 3) [m] and the object's resting height [m]."""
+        centres (m, 3) [m] and the object's resting height [m]."""
         held = self.held(object_pos, tips, rest_z)
         phase, nxt = self._phase, self.test.phase()
-        rel = object_pos - (tips[0] + tips[1]) / 2.0  # = tips.mean(axis=0)
+        rel = object_pos - tips.mean(axis=0)  # (tips[0] + tips[1]) / 2 for two
         if phase == "raise" and nxt == "hold":
             self._hold_start = rel
         elif phase == "hold" and nxt != "hold":

@@ -8,6 +8,7 @@ from itertools import accumulate
 import numpy as np
 
 from reflex_envs.envs.disturbance import ShakeScript, check_disturbance
+from reflex_envs.envs.grasp_axis import PINCH, Opposition, across, side_shares
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 
 
@@ -50,25 +51,35 @@ def lift_phases(
 class LiftTest:
     """Desired fingertip twists [m/s, rad/s; world frame] of the lift test, step by step.
 
-    Grip: each fingertip moves along the line toward the other at
-    ``clip(lift_grip_gain (lift_grip_force - F_i), +-squeeze_speed)``, F_i its sensed normal
-    force [N] (0 without a sensed contact): a bounded, regulated pinch, the same for every
-    policy. Phases (:func:`lift_phases`, whole control steps): squeeze (grip only), raise (grip
-    plus ``raise_height / raise_time`` upward), hold (grip only), then the disturbance's
+    Grip: each fingertip moves across the grasp axis toward the other side
+    (:func:`~reflex_envs.envs.grasp_axis.across`; two fingers: along the line toward the other) at
+    ``clip(lift_grip_gain (s_i lift_grip_force - F_i), +-squeeze_speed)``, F_i its sensed normal
+    force [N] (0 without a sensed contact) and s_i its share of its side's force
+    (:func:`~reflex_envs.envs.grasp_axis.side_shares`: 1 with two fingers; 1/2, 1, 1/2 with three,
+    so 2.5 N on fingertips 1 and 3 balance 5 N on fingertip 2): a bounded, regulated pinch, the same
+    for every policy. Phases (:func:`lift_phases`, whole control steps): squeeze (grip only), raise
+    (grip plus ``raise_height / raise_time`` upward), hold (grip only), then the disturbance's
     phases: shake (grip plus :class:`~reflex_envs.envs.disturbance.ShakeScript`) and settle, or
     twist, release and pull (grip only; the env applies the wrench in twist and pull). It reads
     fingertip positions and the tactile reading only, never the object.
     """
 
-    def __init__(self, config: GraspTaskConfig, dt: float, disturbance: str = "none") -> None:
+    def __init__(
+        self,
+        config: GraspTaskConfig,
+        dt: float,
+        disturbance: str = "none",
+        opposition: Opposition = PINCH,
+    ) -> None:
         self.config = config
         self.dt = dt
+        self.opposition = opposition
         self.phases = lift_phases(config, dt, disturbance)
         self._starts = list(accumulate((n for _, n in self.phases), initial=0))
         """First step of each phase, then the total (plain ints)."""
         self.step = 0
         """Control steps of the test run so far."""
-        self._shake = ShakeScript(config, dt)
+        self._shake = ShakeScript(config, dt, opposition)
 
     @property
     def total_steps(self) -> int:
@@ -97,23 +108,25 @@ class LiftTest:
 
     def fingertip_twists(
         self, fingertip_pos: np.ndarray, normal_force: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
-        """(linear (2, 3), angular (2, 3), angular weights) for the coming control step, from
-        the fingertip centres (2, 3) [m] and sensed normal forces (2,) [N]; advances one step."""
+    ) -> tuple[np.ndarray, np.ndarray, tuple[float, ...]]:
+        """(linear (m, 3), angular (m, 3), m angular weights) for the coming control step, from
+        the fingertip centres (m, 3) [m] and sensed normal forces (m,) [N]; advances one step."""
         c = self.config
         phase, k = self.phase(), self.phase_step()
-        inward = fingertip_pos[::-1] - fingertip_pos
+        m = len(fingertip_pos)
+        inward = across(fingertip_pos, self.opposition)
         inward /= np.linalg.norm(inward, axis=1, keepdims=True)
-        error = c.lift_grip_force - np.asarray(normal_force, dtype=float)
+        target = c.lift_grip_force * side_shares(self.opposition, m)
+        error = target - np.asarray(normal_force, dtype=float)
         speed = np.minimum(np.maximum(c.lift_grip_gain * error, -c.squeeze_speed), c.squeeze_speed)
         linear = speed[:, None] * inward
-        angular = np.zeros((2, 3))
-        weights = (0.0, 0.0)
+        angular = np.zeros((m, 3))
+        weights = (0.0,) * m
         if phase == "raise":
             linear[:, 2] += c.raise_height / c.raise_time
         elif phase == "shake":
             hand, angular = self._shake.twist(k, fingertip_pos)
             linear += hand
-            weights = (1.0, 1.0)
+            weights = (1.0,) * m
         self.step += 1
         return linear, angular, weights

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reflex_envs.checks import check_non_negative, check_positive, check_probability
-from reflex_envs.sensors.reading import FORCE_RANGE, N_FINGERTIPS, TactileReading
+from reflex_envs.sensors.reading import FORCE_RANGE, TactileReading
 from reflex_envs.sensors.sensing_area import PHI_RANGE_RAD, THETA_RANGE_RAD, point_from_angles
 from reflex_envs.sensors.stage import Stage
 
@@ -17,7 +17,8 @@ already close to a coin flip whatever the force)."""
 
 
 def _without_rows(reading: TactileReading, lost: list[bool]) -> TactileReading:
-    """A new reading with the rows where ``lost`` (2 bools) set to no contact (all zeros)."""
+    """A new reading with the rows where ``lost`` (a bool per fingertip) set to no contact
+    (all zeros)."""
     if not any(lost):
         return reading
     keep = ~np.array(lost)
@@ -96,15 +97,16 @@ class _ContactProbabilityStage:
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         spec = self._spec
         has_contact = reading.contact_rows()
+        n = len(has_contact)
         if not any(has_contact):  # prob 0 everywhere; the same draws
             if spec.logit_std > 0.0:
-                self._rng.normal(0.0, spec.logit_std, N_FINGERTIPS)
-            return TactileReading(np.zeros(N_FINGERTIPS), reading.point, reading.force)
+                self._rng.normal(0.0, spec.logit_std, n)
+            return TactileReading(np.zeros(n), reading.point, reading.force)
         # Plain floats for the elementwise arithmetic (IEEE: the values numpy gives).
         f50, width = spec.force_50_newton, spec.width_newton
         logit = [(f - f50) / width for f in reading.normal_forces()]
         if spec.logit_std > 0.0:
-            noise = self._rng.normal(0.0, spec.logit_std, N_FINGERTIPS).tolist()
+            noise = self._rng.normal(0.0, spec.logit_std, n).tolist()
             logit = [a + b for a, b in zip(logit, noise, strict=True)]
         tanh = np.tanh(np.array([0.5 * a for a in logit])).tolist()
         # the logistic function, overflow-free; 0 without a contact point
@@ -145,19 +147,20 @@ class _FalsePositiveStage:
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         # Draw the same numbers every call: the stream does not depend on the contact state.
-        # One draw of 3 x 2 doubles is the stream of random(2), uniform(2), uniform(2), and
+        # One draw of 3 x m doubles is the stream of random(m), uniform(m), uniform(m), and
         # low + (high - low) * u is how Generator.uniform maps each double.
-        u = self._rng.random(3 * N_FINGERTIPS)
+        n = reading.n_fingertips
+        u = self._rng.random(3 * n)
         rate = self._spec.rate
-        candidate = [x < rate for x in u[:N_FINGERTIPS].tolist()]
+        candidate = [x < rate for x in u[:n].tolist()]
         if not any(candidate):
             return reading
         ghost = np.array(candidate) & ~reading.has_contact
         if not np.logical_or.reduce(ghost):
             return reading
         (theta_low, theta_high), (phi_low, phi_high) = THETA_RANGE_RAD, PHI_RANGE_RAD
-        theta = theta_low + (theta_high - theta_low) * u[N_FINGERTIPS : 2 * N_FINGERTIPS]
-        phi = phi_low + (phi_high - phi_low) * u[2 * N_FINGERTIPS :]
+        theta = theta_low + (theta_high - theta_low) * u[n : 2 * n]
+        phi = phi_low + (phi_high - phi_low) * u[2 * n :]
         point = point_from_angles(theta, phi, self._radius)
         force = -self._spec.force_newton / self._radius * point
         return TactileReading(
@@ -190,4 +193,5 @@ class _DropoutStage:
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         p = self._p
-        return _without_rows(reading, [x < p for x in self._rng.random(N_FINGERTIPS).tolist()])
+        lost = self._rng.random(reading.n_fingertips).tolist()
+        return _without_rows(reading, [x < p for x in lost])

@@ -8,46 +8,47 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
-from reflex_envs.sensors.reading import N_FINGERTIPS, TactileReading
+from reflex_envs.sensors.reading import TactileReading
 
 
 class Fingertips(Protocol):
     """The fingertip fields :func:`ideal_reading` needs; ``RobotInfo`` provides them."""
 
     fingertip_geom_ids: np.ndarray
-    """Ids of the two fingertip sphere geoms, shape (2,)."""
+    """Ids of the m fingertip sphere geoms, shape (m,)."""
     fingertip_site_ids: np.ndarray
-    """Ids of the two fingertip sites (sphere centre, fingertip frame), shape (2,)."""
+    """Ids of the m fingertip sites (sphere centre, fingertip frame), shape (m,)."""
     fingertip_radius: float
     """Sphere radius [m]."""
 
 
 def ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info: Fingertips) -> TactileReading:
-    """Noiseless reading of both fingertips from the contacts in ``data`` (after mj_forward/step).
+    """Noiseless reading of every fingertip from the contacts in ``data`` (after mj_forward/step).
 
     For each fingertip, every active contact of its sphere geom with any other geom counts (the
-    other fingertip included). The force is the sum of the contacts' forces acting on the
+    other fingertips included). The force is the sum of the contacts' forces acting on the
     fingertip. The contact point is the direction from the sphere centre to the contact
     positions, averaged with the normal-force magnitudes as weights, scaled to the radius: it
     lies on the sphere even with several contacts. Point [m] and force [N] are in the fingertip
     frame (the site's orientation); ``prob`` is 1 where the summed normal force is positive,
     else 0. The work is proportional to the number of contacts.
     """
-    if data.ncon == 0:
-        return TactileReading.no_contact()
-    contacts = data.contact
     tip_geoms = info.fingertip_geom_ids.tolist()
+    n = len(tip_geoms)
+    if data.ncon == 0:
+        return TactileReading.no_contact(n)
+    contacts = data.contact
     # Plain ints: for the few contacts of a step, faster than numpy's comparisons.
     pairs = contacts.geom.tolist()
     touching = [i for i, (g1, g2) in enumerate(pairs) if g1 in tip_geoms or g2 in tip_geoms]
-    reading = TactileReading.no_contact()
+    reading = TactileReading.no_contact(n)
     if not touching:  # no contact involves a fingertip
         return reading
     frames = contacts.frame
     positions = contacts.pos
-    force_world = np.zeros((N_FINGERTIPS, 3))
-    direction_world = np.zeros((N_FINGERTIPS, 3))
-    normal_total = [0.0] * N_FINGERTIPS
+    force_world = np.zeros((n, 3))
+    direction_world = np.zeros((n, 3))
+    normal_total = [0.0] * n
     wrench = np.zeros(6)
     for i in touching:
         geom1, geom2 = pairs[i]
@@ -69,7 +70,7 @@ def ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info: Fingertips) 
             if dist > 0.0:
                 direction_world[tip] += (normal / dist) * offset
             normal_total[tip] += normal
-    for tip in range(N_FINGERTIPS):
+    for tip in range(n):
         length = math.sqrt(direction_world[tip] @ direction_world[tip])
         if normal_total[tip] <= 0.0 or length == 0.0:
             continue

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reflex_envs.checks import check_non_negative
-from reflex_envs.sensors.reading import FORCE_RANGE, N_FINGERTIPS, TactileReading
+from reflex_envs.sensors.reading import FORCE_RANGE, TactileReading
 from reflex_envs.sensors.stage import Stage
 
 
@@ -45,13 +45,14 @@ class _LocationNoiseStage:
         self._rng = rng
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
-        # One draw of 4 x 2 normals is the stream of standard_normal((2, 3)), normal(0, std, 2);
+        # One draw of 4 x m normals is the stream of standard_normal((m, 3)), normal(0, std, m);
         # loc + scale * z is how Generator.normal maps each one.
-        z = self._rng.standard_normal(4 * N_FINGERTIPS)
+        n = reading.n_fingertips
+        z = self._rng.standard_normal(4 * n)
         if not any(reading.point.ravel().tolist()):  # no contact point: nothing to move
             return reading
-        gauss = z[: 3 * N_FINGERTIPS].reshape(N_FINGERTIPS, 3)
-        angle = 0.0 + self._std_rad * z[3 * N_FINGERTIPS :]
+        gauss = z[: 3 * n].reshape(n, 3)
+        angle = 0.0 + self._std_rad * z[3 * n :]
         cos, sin = np.cos(angle).tolist(), np.sin(angle).tolist()
         # Plain floats between the reductions (elementwise IEEE arithmetic: numpy's values);
         # the dot products stay np.einsum calls for their summation order.
@@ -104,5 +105,5 @@ class _ForceNoiseStage:
         self._rng = rng
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
-        noise = self._rng.normal(0.0, self._std_newton, (N_FINGERTIPS, 3))
+        noise = self._rng.normal(0.0, self._std_newton, (reading.n_fingertips, 3))
         return TactileReading(reading.prob, reading.point, reading.force + noise)

@@ -1,4 +1,4 @@
-"""One tactile reading of both fingertips, each in its own fingertip frame."""
+"""One tactile reading of every fingertip (m of them), each in its own fingertip frame."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 N_FINGERTIPS = 2
+"""Fingertips of the two-finger hand (the hardware's); a reading's own count is its rows."""
 
 FORCE_RANGE = 30.0
 """Range of each measured force component [N] (the sensor's normal range): observations are
@@ -16,7 +17,7 @@ clipped to it, and no force parameter of the noise model may exceed it."""
 
 @dataclass
 class TactileReading:
-    """What the two fingertip sensors report at one instant.
+    """What the m fingertip sensors report at one instant (m = 2 or 3: the arm-hand's).
 
     Row i is fingertip i+1, in its fingertip frame (the ``fingertipN`` site at the sphere centre,
     z axis toward the pinching side).
@@ -30,24 +31,28 @@ class TactileReading:
     """
 
     prob: np.ndarray
-    """Contact probability in [0, 1] as the sensor reports it, shape (2,)."""
+    """Contact probability in [0, 1] as the sensor reports it, shape (m,)."""
     point: np.ndarray
-    """Contact point on the sphere surface (norm = radius) or zeros, fingertip frame [m], (2, 3)."""
+    """Contact point on the sphere surface (norm = radius) or zeros, fingertip frame [m], (m, 3)."""
     force: np.ndarray
-    """Contact force acting on the fingertip, fingertip frame [N], shape (2, 3)."""
+    """Contact force acting on the fingertip, fingertip frame [N], shape (m, 3)."""
 
     @classmethod
-    def no_contact(cls) -> TactileReading:
-        """A reading with no contact on either fingertip (all zeros)."""
+    def no_contact(cls, n_fingertips: int = N_FINGERTIPS) -> TactileReading:
+        """A reading with no contact on any of ``n_fingertips`` fingertips (all zeros)."""
         return cls(
-            prob=np.zeros(N_FINGERTIPS),
-            point=np.zeros((N_FINGERTIPS, 3)),
-            force=np.zeros((N_FINGERTIPS, 3)),
+            prob=np.zeros(n_fingertips),
+            point=np.zeros((n_fingertips, 3)),
+            force=np.zeros((n_fingertips, 3)),
         )
 
     @property
+    def n_fingertips(self) -> int:
+        return len(self.prob)
+
+    @property
     def has_contact(self) -> np.ndarray:
-        """Whether each fingertip reports a contact location, bool (2,)."""
+        """Whether each fingertip reports a contact location, bool (m,)."""
         return np.array(self.contact_rows())
 
     def contact_rows(self) -> list[bool]:
@@ -56,7 +61,7 @@ class TactileReading:
 
     @property
     def normal_force(self) -> np.ndarray:
-        """Force component along the inward surface normal at ``point`` [N], (2,).
+        """Force component along the inward surface normal at ``point`` [N], (m,).
 
         Positive when the fingertip is pressed; 0 where there is no contact point.
         """

@@ -132,4 +132,4 @@ class _LatencyStage:
         while len(self._buffer) > 1 and self._buffer[1][0] <= target:
             self._buffer.popleft()
         oldest_index, oldest = self._buffer[0]
-        return oldest if oldest_index <= target else TactileReading.no_contact()
+        return oldest if oldest_index <= target else TactileReading.no_contact(len(reading.prob))

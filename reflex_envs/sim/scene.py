@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from reflex_envs.sim.robot import JOINTS, load_robot_spec
+from reflex_envs.sim.robot import TWO_FINGER, ArmHand
 
 TABLE_HALF_SIZE = (0.6, 0.6, 0.02)
 """Table top half extents [m]; its top surface is the plane z = TABLE_TOP_Z."""
@@ -44,9 +44,9 @@ def _apply_physics(spec: mujoco.MjSpec, physics: PhysicsConfig) -> None:
     opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
 
 
-def _limit_integrated_targets(spec: mujoco.MjSpec) -> None:
+def _limit_integrated_targets(spec: mujoco.MjSpec, joints: tuple[str, ...]) -> None:
     """Clamp each intvelocity actuator's integrated target to its joint's range."""
-    for name in JOINTS:
+    for name in joints:
         joint = spec.joint(name)
         actuator = spec.actuator(name)
         actuator.actlimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -68,16 +68,18 @@ def add_table(spec: mujoco.MjSpec) -> None:
     )
 
 
-def robot_scene_spec(physics: PhysicsConfig | None = None) -> mujoco.MjSpec:
-    """Robot on the table, with the simulator settings: the base every scene adds to."""
-    spec = load_robot_spec()
+def robot_scene_spec(
+    physics: PhysicsConfig | None = None, arm_hand: ArmHand = TWO_FINGER
+) -> mujoco.MjSpec:
+    """``arm_hand`` on the table, with the simulator settings: the base every scene adds to."""
+    spec = arm_hand.spec()
     _apply_physics(spec, physics or PhysicsConfig())
-    _limit_integrated_targets(spec)
+    _limit_integrated_targets(spec, arm_hand.joints)
     add_table(spec)
     spec.worldbody.add_light(pos=[0.5, 0.0, 2.0], dir=[0.0, 0.0, -1.0], diffuse=[0.8, 0.8, 0.8])
     return spec
 
 
-def build_controller_model() -> mujoco.MjModel:
-    """The controller's model: the robot and the (known, static) table, no object."""
-    return robot_scene_spec().compile()
+def build_controller_model(arm_hand: ArmHand = TWO_FINGER) -> mujoco.MjModel:
+    """The controller's model: ``arm_hand`` and the (known, static) table, no object."""
+    return robot_scene_spec(arm_hand=arm_hand).compile()

@@ -1,29 +1,41 @@
-"""The arm-hand's default collision pairs for the QP's distance rows."""
+"""The arm-hands' default collision pairs for the QP's distance rows."""
 
 from __future__ import annotations
 
+from itertools import combinations
+
 from reflex_envs.control.kinematics.interface import GeomPair
-from reflex_envs.sim.robot import FINGERTIPS
+from reflex_envs.sim.robot import TWO_FINGER, ArmHand
 
 TABLE_GEOM = "table"
 """The static table geom of :func:`reflex_envs.sim.scene.build_controller_model`."""
 
 PALM_GEOM = "palm_geom"
 
-FINGER_LINK_GEOMS = tuple(
-    f"finger{finger}_{link}_geom"
-    for finger in (1, 2)
-    for link in ("base", "proximal", "middle", "distal")
-)
+FINGER_LINKS = ("base", "proximal", "middle", "distal")
+"""The capsule links of every finger, base to tip (geoms ``finger{N}_{link}_geom``)."""
 
 ARM_LINK_GEOMS = tuple(f"link{i}_geom" for i in range(4, 8))
 """The arm links that can reach the table (links 1-3 stand on it near the base)."""
 
-DEFAULT_COLLISION_PAIRS: tuple[GeomPair, ...] = (
-    (FINGERTIPS[0], FINGERTIPS[1]),
-    *((tip, PALM_GEOM) for tip in FINGERTIPS),
-    *((geom, TABLE_GEOM) for geom in (*FINGERTIPS, *FINGER_LINK_GEOMS, PALM_GEOM)),
-    *((geom, TABLE_GEOM) for geom in ARM_LINK_GEOMS),
-)
-"""Fingertip-fingertip, fingertip-palm, hand-table (fingertips, finger links, palm) and
-arm-table (links 4-7): 18 pairs."""
+
+def finger_link_geoms(arm_hand: ArmHand = TWO_FINGER) -> tuple[str, ...]:
+    """The finger link geoms of ``arm_hand``, finger by finger."""
+    return tuple(f"finger{f}_{link}_geom" for f in arm_hand.fingers for link in FINGER_LINKS)
+
+
+def collision_pairs(arm_hand: ArmHand = TWO_FINGER) -> tuple[GeomPair, ...]:
+    """Fingertip-fingertip (every pair), fingertip-palm, hand-table (fingertips, finger links,
+    palm) and arm-table (links 4-7): 18 pairs for two fingers, 26 for three."""
+    tips = arm_hand.fingertips
+    return (
+        *combinations(tips, 2),
+        *((tip, PALM_GEOM) for tip in tips),
+        *((geom, TABLE_GEOM) for geom in (*tips, *finger_link_geoms(arm_hand), PALM_GEOM)),
+        *((geom, TABLE_GEOM) for geom in ARM_LINK_GEOMS),
+    )
+
+
+FINGER_LINK_GEOMS = finger_link_geoms(TWO_FINGER)
+DEFAULT_COLLISION_PAIRS: tuple[GeomPair, ...] = collision_pairs(TWO_FINGER)
+"""The two-finger hand's 18 pairs (:func:`collision_pairs`)."""

@@ -1,0 +1,80 @@
+"""The two sides of a grasp and the axis between them, for m fingertips (world frame, metres).
+
+An arm-hand's ``opposition`` (:class:`~reflex_envs.sim.robot.ArmHand`) splits its fingertips
+into two sides: fingertip 1 | fingertip 2 for the two-finger hand, fingertips 1 and 3 | 2 for the
+three-finger one. The grasp axis runs from the second side's centre (the mean of its fingertip
+centres) to the first's; for two fingers it is the pinch axis, from fingertip 2 to fingertip 1.
+The scripted lift test squeezes across it and the disturbances turn about it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+Opposition = tuple[tuple[int, ...], tuple[int, ...]]
+"""Fingertip indices (0-based rows) of the two sides."""
+PINCH: Opposition = ((0,), (1,))
+"""The two-finger hand's sides."""
+
+
+def side_centre(fingertip_pos: np.ndarray, side: tuple[int, ...]) -> np.ndarray:
+    """Mean of the fingertip centres of ``side`` [m] (the row itself for one fingertip)."""
+    if len(side) == 1:
+        return fingertip_pos[side[0]]
+    return fingertip_pos[list(side)].mean(axis=0)
+
+
+def grasp_axis(fingertip_pos: np.ndarray, opposition: Opposition = PINCH) -> np.ndarray:
+    """Unit vector from the second side's centre to the first's, world frame; (m, 3) input [m]."""
+    axis = side_centre(fingertip_pos, opposition[0]) - side_centre(fingertip_pos, opposition[1])
+    return axis / np.linalg.norm(axis)
+
+
+def across(fingertip_pos: np.ndarray, opposition: Opposition = PINCH) -> np.ndarray:
+    """Per fingertip, the other side's centre minus its own side's [m], shape (m, 3): the
+    direction in which it squeezes (for two fingers, each fingertip toward the other)."""
+    a = side_centre(fingertip_pos, opposition[0])
+    b = side_centre(fingertip_pos, opposition[1])
+    out = np.empty((len(fingertip_pos), 3))
+    out[list(opposition[0])] = b - a
+    out[list(opposition[1])] = a - b
+    return out
+
+
+def side_shares(opposition: Opposition, m: int) -> np.ndarray:
+    """Per fingertip, 1 / (fingertips on its side), shape (m,): each side's fingertips share its
+    grip force, so the forces across the axis balance (1, 1 for two fingers; 1/2, 1, 1/2)."""
+    shares = np.zeros(m)
+    for side in opposition:
+        shares[list(side)] = 1.0 / len(side)
+    return shares
+
+
+def distance_to_fingertips(point: np.ndarray, fingertip_pos: np.ndarray) -> float:
+    """Distance [m] from ``point`` to the convex hull of the fingertip centres: the segment
+    between two fingertips, the triangle of three."""
+    tips = np.asarray(fingertip_pos, dtype=float)
+    if len(tips) == 2:
+        return _distance_to_segment(point, tips[0], tips[1])
+    if len(tips) != 3:
+        raise ValueError(f"distance_to_fingertips takes 2 or 3 fingertips, got {len(tips)}")
+    a, b, c = tips
+    normal = np.cross(b - a, c - a)
+    area2 = float(normal.dot(normal))
+    if area2 > 0.0:  # inside the triangle's prism: the distance to its plane
+        w = point - a
+        u = np.cross(w, c - a).dot(normal) / area2  # barycentric weight of b
+        v = np.cross(b - a, w).dot(normal) / area2  # ... and of c
+        if u >= 0.0 and v >= 0.0 and u + v <= 1.0:
+            return abs(float(w.dot(normal))) / math.sqrt(area2)
+    return min(_distance_to_segment(point, p, q) for p, q in ((a, b), (b, c), (c, a)))
+
+
+def _distance_to_segment(point: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    seg = b - a
+    # min/max: np.clip's value; sqrt(v.dot(v)): np.linalg.norm's arithmetic, less dispatch
+    s = min(max(float(np.dot(point - a, seg) / np.dot(seg, seg)), 0.0), 1.0)
+    offset = point - (a + s * seg)
+    return math.sqrt(offset.dot(offset))
