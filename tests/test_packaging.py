@@ -30,6 +30,13 @@ GRASP_KEYS = {
     "tactile_prob": (2,),
 }
 """The documented Grasp observation (docs/environments.md), written out independently."""
+GRASP3F_KEYS = {
+    **dict.fromkeys(("qpos", "qvel"), (19,)),
+    **dict.fromkeys(VECTORS, (3, 3)),
+    "fingertip_quat": (3, 4),
+    "tactile_prob": (3,),
+}
+"""The three-finger hand's (docs/environments.md, "Three-finger hand")."""
 ANTIPODAL_KEYS = {"contact_point": (2, 3), "contact_normal": (2, 3), "grasp_angle": (2,)}
 
 
@@ -42,9 +49,11 @@ def test_every_registered_id_makes_the_documented_env() -> None:
         env = gym.make(env_id)
         assert env.spec.id == env_id
         antipodal = env_id == "ReflexEnvs/Antipodal-v0"
-        keys = ANTIPODAL_KEYS if antipodal else GRASP_KEYS
+        three = spec["kwargs"].get("hand") == "three_finger"
+        keys = ANTIPODAL_KEYS if antipodal else GRASP3F_KEYS if three else GRASP_KEYS
         assert {k: s.shape for k, s in env.observation_space.spaces.items()} == keys, env_id
-        assert env.action_space.shape == ((2, 3) if antipodal else (16,)), env_id
+        action = (2, 3) if antipodal else (20,) if three else (16,)
+        assert env.action_space.shape == action, env_id
         assert (env.action_space.low == -1).all() and (env.action_space.high == 1).all()
         if "Hardware" in env_id:
             assert env.observation_space == grasp.observation_space
