@@ -39,7 +39,7 @@ from reflex_envs.sim import scene
 from reflex_envs.sim.contact_trace import ContactTrace, flicker_summary, single_substep_gaps
 from reflex_envs.sim.objects import OBJECT_BODY
 from reflex_envs.sim.physics import step_joint_velocity
-from reflex_envs.sim.robot import FINGERTIPS
+from reflex_envs.sim.robot import FINGERTIPS, TWO_FINGER, ArmHand
 
 DETECTABLE_N = 0.5
 """[N] the paper noise model's detection threshold: a loss between substeps pressing harder
@@ -98,9 +98,9 @@ def configure(setting: Setting) -> None:
     """Make new Grasp scenes compile with this setting."""
     physics = scene.PhysicsConfig(impratio=setting.impratio, noslip_iterations=setting.noslip)
 
-    def spec() -> mujoco.MjSpec:
-        built = scene.robot_scene_spec(physics)
-        for name in FINGERTIPS:
+    def spec(arm_hand: ArmHand = TWO_FINGER) -> mujoco.MjSpec:
+        built = scene.robot_scene_spec(physics, arm_hand)
+        for name in arm_hand.fingertips:
             if setting.solref:
                 built.geom(name).solref = list(setting.solref)
             if setting.solimp:
