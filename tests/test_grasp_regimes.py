@@ -73,7 +73,7 @@ def test_numbers_draw_nothing_and_ranges_draw_from_np_random() -> None:
     state = default.np_random.bit_generator.state
     assert explicit.np_random.bit_generator.state == state
     assert ranged.np_random.bit_generator.state != state
-    assert explicit.model is _scene_model(explicit.setup.obj)  # the shared model, untouched
+    assert explicit.model is _scene_model(explicit.setup.obj, explicit.arm_hand)  # the shared one
     frictions = set()
     for seed in range(3):
         ranged.reset(seed=seed)
@@ -85,7 +85,7 @@ def test_numbers_draw_nothing_and_ranges_draw_from_np_random() -> None:
 def test_regime_is_set_on_a_private_model_copy() -> None:
     env = gym.make("ReflexEnvs/GraspBox-v0", friction=0.3, mass_scale=2.0).unwrapped
     env.reset(seed=0)
-    shared = _scene_model(env.setup.obj)
+    shared = _scene_model(env.setup.obj, env.arm_hand)
     assert env.model is not shared
     tips = env.robot.fingertip_geom_ids
     body = shared.body(OBJECT_BODY).id

@@ -78,8 +78,8 @@ def home_configuration(config: GraspTaskConfig, arm_hand: ArmHand = TWO_FINGER) 
 
 
 @lru_cache(maxsize=32)
-def _scene_model(obj: ObjectSpec, arm_hand: ArmHand = TWO_FINGER) -> mujoco.MjModel:
-    """The robot, table and ``obj`` compiled once per object spec (MjSpec composition)."""
+def _scene_model(obj: ObjectSpec, arm_hand: ArmHand) -> mujoco.MjModel:
+    """``arm_hand``, the table and ``obj`` compiled once per pair (MjSpec composition)."""
     spec = robot_scene_spec(arm_hand=arm_hand)
     add_object(spec, obj, pos=np.zeros(3), quat=np.array([1.0, 0.0, 0.0, 0.0]))
     return spec.compile()
