@@ -42,9 +42,10 @@ def test_env_checker_passes(env_id: str) -> None:
     env.close()
 
 
-def test_same_seed_same_episode_bit_for_bit() -> None:
+@pytest.mark.parametrize("env_id", ["ReflexEnvs/Grasp-v0", "ReflexEnvs/Grasp3F-v0"])
+def test_same_seed_same_episode_bit_for_bit(env_id: str) -> None:
     def rollout(seed: int) -> list:
-        env = gym.make("ReflexEnvs/Grasp-v0")
+        env = gym.make(env_id)
         env.action_space.seed(seed)
         obs, info = env.reset(seed=seed)
         out = [obs, info["object_pos"]]

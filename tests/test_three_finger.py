@@ -135,28 +135,6 @@ def test_grasp3f_spaces_and_a_bad_hand_is_named() -> None:
     env.close()
 
 
-def test_grasp3f_same_seed_same_episode_bit_for_bit() -> None:
-    def rollout(seed: int) -> list:
-        env = gym.make("ReflexEnvs/Grasp3F-v0")
-        env.action_space.seed(seed)
-        obs, info = env.reset(seed=seed)
-        out = [obs, info["object_pos"]]
-        for _ in range(25):
-            obs, reward, _, _, info = env.step(env.action_space.sample())
-            out += [obs, reward, info["object_pos"]]
-        env.close()
-        return out
-
-    a, b, c = rollout(5), rollout(5), rollout(6)
-    for x, y in zip(a, b, strict=True):
-        if isinstance(x, dict):
-            for key in x:
-                np.testing.assert_array_equal(x[key], y[key], err_msg=key)
-        else:
-            np.testing.assert_array_equal(x, y)
-    assert not np.array_equal(a[1], c[1])
-
-
 def test_closing_three_fingers_touches_and_lifts_the_object() -> None:
     """Joint-space closing brings all three fingertips onto the object (true and sensed
     contact); the lift test then raises it and reports finite outcome metrics."""
@@ -282,3 +260,26 @@ def test_two_finger_episodes_are_bit_identical_to_before_the_three_finger_hand(c
     if versions != PINNED_VERSIONS:
         pytest.skip(f"digests pinned with {PINNED_VERSIONS}, running {versions}")
     assert _episode_digest(*case) == PINNED[case]
+
+
+def test_the_noisy_sensor_reads_three_fingertips_reproducibly() -> None:
+    """Every noise stage (the "harsh" preset has them all) keeps three rows; the same seed gives
+    the same readings; a fingertip without contact gets ghost contacts, one pressed loses some."""
+    from reflex_envs.sensors import TactileReading, TactileSensor
+
+    point = np.array([[0.0, 0.0, 0.01], [0.0, 0.01, 0.0], [0.0, 0.0, 0.0]])
+    ideal = TactileReading(np.array([1.0, 1.0, 0.0]), point, -400.0 * point)  # 4 N pressed
+
+    def readings(seed: int) -> list[TactileReading]:
+        sensor = TactileSensor("harsh", 0.01)
+        sensor.reset(np.random.default_rng(seed))
+        return [sensor(ideal, 0.005 * k) for k in range(400)]
+
+    a, b = readings(1), readings(1)
+    assert all(r.point.shape == (3, 3) and r.prob.shape == (3,) for r in a)
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x.point, y.point)
+        np.testing.assert_array_equal(x.force, y.force)
+    sensed = np.array([r.prob > 0.5 for r in a[10:]])  # after the latency
+    assert 0 < sensed[:, 2].sum() < 40  # ghosts on the free fingertip (1 % a sample)
+    assert 300 < sensed[:, 0].sum() < 390  # the pressed ones are mostly seen, sometimes lost
