@@ -23,7 +23,15 @@ from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.envs.wrappers import FingertipVelocityMap, SuccessBonus
 from reflex_envs.registration import ENV_SPECS
 
-SIM_IDS = [i for i in ENV_SPECS if "Hardware" not in i]
+_SAME_AS = ("Box-v0", "Cylinder-v0", "Ellipsoid-v0", "Superquadric-v0")
+
+SIM_IDS = [
+    i for i in ENV_SPECS
+    if "Hardware" not in i and not (i.startswith("ReflexEnvs/Grasp3F") and i.endswith(_SAME_AS))
+]  # fmt: skip
+"""Every simulated id, but of the three-finger ids only those with their own objects or regime
+(the paper's set, the torus's convex pieces, the slippery regime): the one-family ones add
+objects the others already fuzz."""
 FUZZ_STEPS = 200
 """Control steps per fuzzed episode (a lift asked for runs to its end on top of these)."""
 
