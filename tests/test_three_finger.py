@@ -68,15 +68,21 @@ def test_the_three_finger_model_copies_finger_one_exactly() -> None:
     b1, b2, b3 = (model.body(f"finger{f}_base").pos for f in (1, 2, 3))
     np.testing.assert_allclose([b1[1], b3[1], b2[1]], [0.0565, 0.0565, -0.0565])
     np.testing.assert_allclose([b1[2], b3[2], b2[2]], [0.02, -0.02, 0.0])
-    # Self-collisions: every fingertip pair and each fingertip with the palm.
+    # Self-collisions: every fingertip pair, each fingertip with the palm, and every link and
+    # fingertip of the side-by-side fingers 1 and 3 with the other's.
     pairs = {
         frozenset((model.geom(int(g1)).name, model.geom(int(g2)).name))
         for g1, g2 in zip(model.pair_geom1, model.pair_geom2, strict=True)
     }
-    assert pairs == {
-        frozenset(p) for p in collision_pairs(THREE_FINGER)[:6]
-    }, "fingertip-fingertip and fingertip-palm pairs"
-    assert len(collision_pairs(THREE_FINGER)) == 26
+    parts = ("base_geom", "proximal_geom", "middle_geom", "distal_geom", "tip")
+    side_by_side = {
+        frozenset((f"finger1_{a}".replace("finger1_tip", "fingertip1"),
+                   f"finger3_{b}".replace("finger3_tip", "fingertip3")))
+        for a in parts for b in parts if not a == b == "tip"
+    }  # fmt: skip
+    assert len(model.pair_geom1) == 6 + 24
+    assert pairs == {frozenset(p) for p in collision_pairs(THREE_FINGER)[:6]} | side_by_side
+    assert len(collision_pairs(THREE_FINGER)) == 30
 
 
 def test_the_two_finger_model_is_arm_hand_xml_unchanged() -> None:

@@ -22,6 +22,8 @@ ROBOT_XML = "arm_hand.xml"
 ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
 FINGER_JOINT_KINDS = ("splay", "mcp", "pip", "dip")
 """The joints of every finger, base to tip."""
+FINGER_LINKS = ("base", "proximal", "middle", "distal")
+"""The capsule links of every finger, base to tip (geoms ``finger{N}_{link}_geom``)."""
 _COPY_PREFIX = "copy:"
 """Name prefix of a copied finger's elements until they are renamed."""
 
@@ -50,6 +52,9 @@ class ArmHand:
             grasp; the grasp axis runs from the mean of the second side's fingertip centres to
             the mean of the first's.
         mounts: changes to the MJCF's fingers (moves and copies), applied in order.
+        side_by_side: pairs of finger numbers mounted next to each other: their links and
+            fingertips get contact pairs (fingers on opposite sides meet only at the
+            fingertips, which have pairs already).
     """
 
     name: str
@@ -57,6 +62,7 @@ class ArmHand:
     fingers: tuple[int, ...]
     opposition: tuple[tuple[int, ...], tuple[int, ...]]
     mounts: tuple[FingerMount, ...] = ()
+    side_by_side: tuple[tuple[int, int], ...] = ()
 
     @property
     def finger_joints(self) -> tuple[str, ...]:
@@ -102,6 +108,8 @@ class ArmHand:
         spec = mujoco.MjSpec.from_file(str(self.xml_path()))
         for mount in self.mounts:
             _mount_finger(spec, mount, self.xml_path())
+        for a, b in self.side_by_side:
+            _add_neighbour_pairs(spec, a, b)
         if self.mounts:
             spec.modelname = f"{spec.modelname}_{self.name}"
         return spec
@@ -145,6 +153,18 @@ def _mount_finger(spec: mujoco.MjSpec, mount: FingerMount, xml: Path) -> None:
     spec.add_pair(geomname1=old[1], geomname2=new[1], condim=template.condim)
 
 
+def _add_neighbour_pairs(spec: mujoco.MjSpec, a: int, b: int) -> None:
+    """Contact pairs between every link and fingertip of finger ``a`` and of finger ``b`` (the
+    fingertip-fingertip pair exists already), with the MJCF's fingertip pairs' condim."""
+    condim = next(p for p in spec.pairs if p.geomname1 == f"fingertip{a}").condim
+    parts = [*(f"finger{{}}_{link}_geom" for link in FINGER_LINKS), "fingertip{}"]
+    for geom_a in (part.format(a) for part in parts):
+        for geom_b in (part.format(b) for part in parts):
+            if geom_a.startswith("fingertip") and geom_b.startswith("fingertip"):
+                continue
+            spec.add_pair(geomname1=geom_a, geomname2=geom_b, condim=condim)
+
+
 def _renamed(name: str, old: tuple[str, str], new: tuple[str, str]) -> str:
     """``name`` without the copy prefix, the source finger's names replaced by the new ones."""
     if not name.startswith(_COPY_PREFIX):
@@ -168,6 +188,7 @@ THREE_FINGER = ArmHand(
         FingerMount(1, 1, (0.0, 0.0, THREE_FINGER_SPACING / 2)),
         FingerMount(3, 1, (0.0, 0.0, -THREE_FINGER_SPACING / 2)),
     ),
+    side_by_side=((1, 3),),
 )
 """The layout of common three-finger grippers (Robotiq 3-finger, Barrett): fingers 1 and 3 side
 by side on one side of the palm (palm y = +56.5 mm, z = +-20 mm), finger 2 opposing them
