@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -13,17 +14,21 @@ from reflex_envs.envs.validation import ObservationCheck
 
 _FIELDS = {"pgd": pgd_velocity, "cfgd": cfgd_velocity}
 
-_OBSERVATION = spaces.Dict(
-    {
-        k: spaces.Box(-np.inf, np.inf, (2, 3), np.float32)
-        for k in ("contact_point", "contact_normal")
-    }
-)
+_KEYS = ("contact_point", "contact_normal")
 """The Antipodal-v0 entries the policy reads (contact points and normals, world frame)."""
 
 
+def _observation_check(m: int) -> ObservationCheck:
+    space = spaces.Dict({k: spaces.Box(-np.inf, np.inf, (m, 3), np.float32) for k in _KEYS})
+    return ObservationCheck(space, owner="AntipodalPolicy")
+
+
 class AntipodalPolicy:
-    """Moves both contact points along eq. (4) (``"pgd"``) or eq. (8) (``"cfgd"``).
+    """Moves the m contact points along eq. (4) (``"pgd"``) or eq. (8) (``"cfgd"``).
+
+    m is read from the observation: ``contact_point`` of shape (m, 3), or (n, m, 3) for a batch;
+    two contacts are the paper's method, m >= 3 its direct generalisation (each contact descends
+    the other contacts' angles).
 
     The action of Antipodal-v0 is a velocity in units of the env's step length per step, so the
     field speed V_a is given here in those units times metres: before clipping, a contact's action
@@ -39,7 +44,7 @@ class AntipodalPolicy:
         self.method = check_choice("method", method, tuple(_FIELDS))
         self.speed = check_positive("speed", speed)
         self._field = _FIELDS[method]
-        self._check = ObservationCheck(_OBSERVATION, owner="AntipodalPolicy")
+        self._checks: dict[int, ObservationCheck] = {}
 
     def reset(self) -> None:
         """No internal state between steps; present for the policy interface."""
@@ -48,6 +53,14 @@ class AntipodalPolicy:
         """The method's field, eq. (4) or (8), at (m, 3) contacts and their normals (world
         frame), before the action clipping; in m x action units (see the class docstring)."""
         return self._field(points, normals, self.speed)
+
+    def _check(self, observation: Any) -> ObservationCheck:
+        """The check for the m of ``observation["contact_point"]`` (its second-last axis)."""
+        shape = np.shape(observation.get(_KEYS[0])) if isinstance(observation, Mapping) else ()
+        m = shape[-2] if len(shape) in (2, 3) and shape[-1] == 3 and shape[-2] >= 2 else 2
+        if m not in self._checks:
+            self._checks[m] = _observation_check(m)
+        return self._checks[m]
 
     def _act(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
         v = self.field(points, normals)
@@ -62,9 +75,9 @@ class AntipodalPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Action for one observation, or a batch (leading axis) as from a VecEnv. Both entries
-        are checked first: (2, 3) or (n, 2, 3) with n >= 1, numeric, finite (else a ValueError
-        or TypeError naming the entry)."""
-        obs, batch = self._check(observation)
+        are checked first: (m, 3) or (n, m, 3) with m >= 2, n >= 1, numeric, finite (else a
+        ValueError or TypeError naming the entry)."""
+        obs, batch = self._check(observation)(observation)
         points, normals = obs["contact_point"], obs["contact_normal"]
         if batch is not None:
             return np.stack([self._act(p, n) for p, n in zip(points, normals, strict=True)]), state

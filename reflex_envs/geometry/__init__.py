@@ -1,6 +1,7 @@
 """Analytic geometry (numpy only): the object shape families, contact surfaces and the antipodal
 grasp-stability function."""
 
+from reflex_envs.geometry.contact_spread import min_pair_distance, pair_distances
 from reflex_envs.geometry.ellipsoid import Ellipsoid
 from reflex_envs.geometry.families import SOLIDS, SURFACE_FAMILIES, random_surface
 from reflex_envs.geometry.grasp_stability import (
@@ -30,6 +31,8 @@ __all__ = [
     "grasp_angle_gradients",
     "grasp_angles",
     "grasp_stability",
+    "min_pair_distance",
+    "pair_distances",
     "random_surface",
     "stability_gradient",
 ]
