@@ -8,11 +8,25 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from policies.reflex.fields import cfgd_velocity, pgd_velocity
+from policies.reflex.fields import (
+    barrier_cfgd_velocity,
+    cfgd_velocity,
+    null_space_spread_cfgd_velocity,
+    pgd_velocity,
+    spread_cfgd_velocity,
+)
 from reflex_envs.checks import check_choice, check_positive
 from reflex_envs.envs.validation import ObservationCheck
 
-_FIELDS = {"pgd": pgd_velocity, "cfgd": cfgd_velocity}
+_FIELDS = {
+    "pgd": pgd_velocity,
+    "cfgd": cfgd_velocity,
+    "cfgd_spread": spread_cfgd_velocity,
+    "cfgd_nullspread": null_space_spread_cfgd_velocity,
+    "cfgd_barrier": barrier_cfgd_velocity,
+}
+"""Method name -> field. The ``cfgd_*`` variants are for m >= 3 contacts (docs/geometry.md); for
+two contacts each is eq. (8) exactly."""
 
 _KEYS = ("contact_point", "contact_normal")
 """The Antipodal-v0 entries the policy reads (contact points and normals, world frame)."""
@@ -24,7 +38,9 @@ def _observation_check(m: int) -> ObservationCheck:
 
 
 class AntipodalPolicy:
-    """Moves the m contact points along eq. (4) (``"pgd"``) or eq. (8) (``"cfgd"``).
+    """Moves the m contact points along eq. (4) (``"pgd"``), eq. (8) (``"cfgd"``) or one of the
+    m-contact variants of eq. (8) (``"cfgd_spread"``, ``"cfgd_nullspread"``, ``"cfgd_barrier"``;
+    :mod:`policies.reflex.fields`).
 
     m is read from the observation: ``contact_point`` of shape (m, 3), or (n, m, 3) for a batch;
     two contacts are the paper's method, m >= 3 its direct generalisation (each contact descends
@@ -36,7 +52,8 @@ class AntipodalPolicy:
     largest entry exceeds 1 is scaled down as a whole, keeping its direction.
 
     Args:
-        method: ``"pgd"`` or ``"cfgd"``.
+        method: ``"pgd"``, ``"cfgd"``, ``"cfgd_spread"``, ``"cfgd_nullspread"`` or
+            ``"cfgd_barrier"``.
         speed: V_a [m x action units]; the default moves contacts 5 cm apart at full speed.
     """
 
@@ -50,8 +67,9 @@ class AntipodalPolicy:
         """No internal state between steps; present for the policy interface."""
 
     def field(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
-        """The method's field, eq. (4) or (8), at (m, 3) contacts and their normals (world
-        frame), before the action clipping; in m x action units (see the class docstring)."""
+        """The method's field (eq. (4), (8) or a variant of (8)) at (m, 3) contacts and their
+        normals (world frame), before the action clipping; in m x action units (see the class
+        docstring)."""
         return self._field(points, normals, self.speed)
 
     def _check(self, observation: Any) -> ObservationCheck:

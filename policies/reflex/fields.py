@@ -14,10 +14,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from reflex_envs.geometry import cross_finger_gradient, stability_gradient
+from reflex_envs.geometry import (
+    cross_finger_gradient,
+    separation_barrier_gradient,
+    spread_gradient,
+    stability_gradient,
+)
 from reflex_envs.geometry.vec3 import cross, dot, norm
 
 Array = np.ndarray
+
+SPREAD_WEIGHT = 0.3
+"""w of :func:`spread_cfgd_velocity` (dimensionless: S's gradient and the angles' gradients
+share the units 1/m)."""
+NULL_SPREAD_WEIGHT = 1.0
+"""w of :func:`null_space_spread_cfgd_velocity`."""
+BARRIER_RATIO = 0.5
+"""kappa of :func:`barrier_cfgd_velocity`: pairs closer than kappa times the largest pair
+distance are pushed apart."""
 
 
 def tangent_projection(vectors: Array, normals: Array) -> Array:
@@ -61,6 +75,67 @@ def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
     Arguments as in :func:`pgd_velocity`.
     """
     return -speed * tangent_projection(cross_finger_gradient(points, normals), normals)
+
+
+def spread_cfgd_velocity(
+    points: Array, normals: Array, speed: float, weight: float = SPREAD_WEIGHT
+) -> Array:
+    """CFGD on f plus descent of the contacts' spread energy S, for m >= 3 contacts [m/s].
+
+    v_i = -V_a (I - n_i n_i^T) (sum_{j != i} grad_{c_i} phi_j + w grad_{c_i} S), with
+    S = -sum_{i<j} ln |c_i - c_j| (:func:`~reflex_envs.geometry.spread_energy`): the cross-finger
+    descent of eq. (8) and a logarithmic repulsion that makes merged contacts infinitely costly.
+    For two contacts it is :func:`cfgd_velocity` exactly (the paper's method). Arguments as in
+    :func:`pgd_velocity`; ``weight`` w is dimensionless.
+    """
+    if len(points) == 2:
+        return cfgd_velocity(points, normals, speed)
+    grad = cross_finger_gradient(points, normals) + weight * spread_gradient(points)
+    return -speed * tangent_projection(grad, normals)
+
+
+def null_space_spread_cfgd_velocity(
+    points: Array, normals: Array, speed: float, weight: float = NULL_SPREAD_WEIGHT
+) -> Array:
+    """CFGD with the spread descent confined to the null space of grad f, for m >= 3 [m/s].
+
+    v = v_CFGD + N (-V_a w T grad S), where T stacks the tangent projections and N removes the
+    component along the stacked tangent gradient g = T grad f (a 3m vector): to first order the
+    spreading moves the contacts along the level set of f, so it never undoes the descent of f,
+    and f alone decides where the contacts meet. Two contacts: :func:`cfgd_velocity` exactly.
+    Arguments as in :func:`spread_cfgd_velocity`.
+    """
+    if len(points) == 2:
+        return cfgd_velocity(points, normals, speed)
+    spread = -speed * weight * tangent_projection(spread_gradient(points), normals)
+    g = tangent_projection(stability_gradient(points, normals), normals)
+    return cfgd_velocity(points, normals, speed) + _without_component(spread, g)
+
+
+def barrier_cfgd_velocity(
+    points: Array, normals: Array, speed: float, ratio: float = BARRIER_RATIO
+) -> Array:
+    """CFGD with a separation barrier in the null space of grad f, for m >= 3 [m/s].
+
+    As :func:`null_space_spread_cfgd_velocity` with S replaced by the barrier
+    B = sum_{i<j} max(0, ln(d / |c_i - c_j|)) (:func:`~reflex_envs.geometry.separation_barrier`),
+    d = ``ratio`` times the largest pair distance of the current contacts (re-evaluated every
+    call, so the field needs no object size): it acts only on pairs that come closer than a fixed
+    fraction of the grasp's size, and a grasp whose pairs are all farther apart sees plain CFGD.
+    Two contacts: :func:`cfgd_velocity` exactly.
+    """
+    if len(points) == 2:
+        return cfgd_velocity(points, normals, speed)
+    gap = ratio * np.sqrt(np.max(np.sum((points[:, None] - points[None]) ** 2, axis=-1)))
+    push = -speed * tangent_projection(separation_barrier_gradient(points, gap), normals)
+    g = tangent_projection(stability_gradient(points, normals), normals)
+    return cfgd_velocity(points, normals, speed) + _without_component(push, g)
+
+
+def _without_component(v: Array, g: Array) -> Array:
+    """v minus its projection on g, both ``(m, 3)`` read as one 3m vector."""
+    gg = float(np.sum(g * g))
+    return v if gg <= 1e-24 else v - (np.sum(v * g) / gg) * g
 
 
 def with_normal_push(velocity: Array, normals: Array, speed: float) -> Array:

@@ -10,7 +10,13 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from reflex_envs.checks import as_real_array, check_int, check_non_negative, check_number, check_positive
+from reflex_envs.checks import (
+    as_real_array,
+    check_int,
+    check_non_negative,
+    check_number,
+    check_positive,
+)
 from reflex_envs.envs.validation import validate_action
 from reflex_envs.geometry import (
     SURFACE_FAMILIES,

@@ -1,7 +1,14 @@
 """Analytic geometry (numpy only): the object shape families, contact surfaces and the antipodal
 grasp-stability function."""
 
-from reflex_envs.geometry.contact_spread import min_pair_distance, pair_distances
+from reflex_envs.geometry.contact_spread import (
+    min_pair_distance,
+    pair_distances,
+    separation_barrier,
+    separation_barrier_gradient,
+    spread_energy,
+    spread_gradient,
+)
 from reflex_envs.geometry.ellipsoid import Ellipsoid
 from reflex_envs.geometry.families import SOLIDS, SURFACE_FAMILIES, random_surface
 from reflex_envs.geometry.grasp_stability import (
@@ -34,5 +41,9 @@ __all__ = [
     "min_pair_distance",
     "pair_distances",
     "random_surface",
+    "separation_barrier",
+    "separation_barrier_gradient",
+    "spread_energy",
+    "spread_gradient",
     "stability_gradient",
 ]

@@ -6,8 +6,13 @@ when ReflexEnvs/Antipodal-v0 terminates (f = phi_1 + phi_2 below its tolerance) 
 limit. ``--plots DIR`` also draws the Fig. 6-like trajectories and, if one is found, a Fig. 7-like
 CFGD failure.
 
+``--contacts 2,3,4`` prints one table per number of contacts m; for m >= 3 only non-degenerate
+convergence counts, the m-contact variants of CFGD run beside the direct generalisation, and every
+episode's outcome is classified (:mod:`reflex_envs.jobs.table1_contacts`).
+
     reflex-table1                      # 100 trials per shape
     reflex-table1 --trials 20 --json results/table1.json --plots docs/figures
+    reflex-table1 --contacts 2,3,4 --workers 2 --json results/table1_contacts.json
 """
 
 from __future__ import annotations
@@ -15,16 +20,17 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from tqdm import tqdm
 
 from reflex_envs.benchmarking import resolve_policy
 from reflex_envs.cli import check_extra, check_output
 from reflex_envs.evaluation import EpisodeResult, Policy, run_episode
+from reflex_envs.jobs import table1_contacts
+from reflex_envs.jobs.table1_contacts import run_chunks
+from reflex_envs.jobs.table1_plots import draw_episode, f_deg
 
 ENV_ID = "ReflexEnvs/Antipodal-v0"
 SHAPES = ("ellipsoid", "superquadric", "torus")
@@ -37,25 +43,57 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--trials", type=int, default=100, help="random initialisations per shape")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first trial")
     parser.add_argument("--shapes", default=",".join(SHAPES), help="comma-separated families")
-    parser.add_argument("--methods", default=",".join(METHODS), help="comma-separated: pgd,cfgd")
+    parser.add_argument(
+        "--methods",
+        help="comma-separated subset of pgd,cfgd and (m >= 3) "
+        f"{','.join(table1_contacts.VARIANTS)}; default all (for m = 2 the variants are CFGD "
+        "exactly and are not run)",
+    )
+    parser.add_argument(
+        "--contacts", default="2", help="comma-separated numbers of contacts m, each in 2-16"
+    )
+    parser.add_argument(
+        "--outcomes", type=Path, help="with m >= 3: write {m: {shape: {method: {outcome: n}}}}"
+    )
     parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
-    parser.add_argument("--json", type=Path, help="write {shape: {method: rate}} here")
+    parser.add_argument(
+        "--json",
+        type=Path,
+        help="write {shape: {method: rate}} here ({m: {shape: {method: rate}}} with --contacts)",
+    )
     parser.add_argument("--plots", type=Path, help="write Fig. 6 / Fig. 7-like figures here")
     args = parser.parse_args(argv)
     args.shapes = tuple(s.strip() for s in args.shapes.split(",") if s.strip())
     unknown = set(args.shapes) - set(SHAPES)
     if unknown:
         parser.error(f"unknown shapes {sorted(unknown)}; valid: {', '.join(SHAPES)}")
-    args.methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
-    if not args.methods or set(args.methods) - set(METHODS):
-        parser.error(f"--methods takes a subset of {', '.join(METHODS)}, got {args.methods}")
+    every = (*METHODS, *table1_contacts.VARIANTS)
+    text = args.methods if args.methods is not None else ",".join(every)
+    args.methods = tuple(m.strip() for m in text.split(",") if m.strip())
+    if not args.methods or set(args.methods) - set(every):
+        parser.error(f"--methods takes a subset of {', '.join(every)}, got {args.methods}")
+    args.contacts = _parse_contacts(parser, args.contacts)
+    if 2 in args.contacts and not set(args.methods) & set(METHODS):
+        parser.error(f"--contacts 2 needs pgd or cfgd in --methods, got {args.methods}")
     if args.trials < 1:
         parser.error("--trials must be at least 1")
     check_output(parser, "--json", args.json)
+    check_output(parser, "--outcomes", args.outcomes)
+    if args.outcomes and args.contacts == (2,):
+        parser.error("--outcomes needs --contacts with some m >= 3")
     check_output(parser, "--plots", args.plots, directory=True)
     if args.plots:
         check_extra(parser, "plots", "matplotlib", purpose="--plots")
     return args
+
+
+def _parse_contacts(parser: argparse.ArgumentParser, text: str) -> tuple[int, ...]:
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items or not all(t.isdigit() and 2 <= int(t) <= 16 for t in items):
+        parser.error(f"--contacts takes integers in 2-16, comma-separated, got {text!r}")
+    if len(set(items)) != len(items):
+        parser.error(f"--contacts lists a number twice: {text!r}")
+    return tuple(int(t) for t in items)
 
 
 def antipodal_policy(method: str) -> Policy:
@@ -92,19 +130,7 @@ def convergence(
         for i in range(0, len(seeds), chunk)
     ]
     results: dict[str, dict[str, list[bool]]] = {s: {m: [] for m in methods} for s in shapes}
-    with tqdm(total=len(jobs), unit="chunk", desc="Table I") as bar:
-        if workers > 1:
-            with ProcessPoolExecutor(workers) as pool:
-                futures = [pool.submit(_run_chunk, *job) for job in jobs]
-                outcomes = []
-                for fut in futures:
-                    outcomes.append(fut.result())
-                    bar.update()
-        else:
-            outcomes = []
-            for job in jobs:
-                outcomes.append(_run_chunk(*job))
-                bar.update()
+    outcomes = run_chunks(_run_chunk, jobs, workers, desc="Table I")
     for (shape, method, _), outcome in zip(jobs, outcomes, strict=True):
         results[shape][method].extend(outcome)
     return results
@@ -153,10 +179,10 @@ def _plot_fig6(
         for row, method in enumerate(METHODS):
             ax = fig.add_subplot(2, len(shapes), row * len(shapes) + col + 1, projection="3d")
             result = run_trial(shape, method, seeds[pick], record=True)
-            _draw_episode(ax, shape, seeds[pick], result)
+            draw_episode(ax, shape, seeds[pick], result)
             ax.set_title(
                 f"{method.upper()} on the {shape} (seed {seeds[pick]})\n"
-                f"f: {_f_deg(result, 0):.0f}° → {_f_deg(result, -1):.1f}° in {result.steps} steps",
+                f"f: {f_deg(result, 0):.0f}° → {f_deg(result, -1):.1f}° in {result.steps} steps",
                 fontsize=9,
             )
     fig.suptitle("Contact trajectories (blue: finger 1, orange: finger 2); green = antipodal")
@@ -182,7 +208,7 @@ def _plot_fig7(
     shape, seed, result = max(runs, key=lambda run: run[2].final_info["f"])
     fig = plt.figure(figsize=(5, 5))
     ax = fig.add_subplot(projection="3d")
-    _draw_episode(ax, shape, seed, result)
+    draw_episode(ax, shape, seed, result)
     phi = result.final_info["grasp_angle_deg"]
     ax.set_title(
         f"CFGD non-convergence on the {shape} (seed {seed})\n"
@@ -194,48 +220,41 @@ def _plot_fig7(
     print(f"wrote {out / 'fig7_cfgd_failure.png'}")
 
 
-def _f_deg(result: EpisodeResult, index: int) -> float:
-    return float(np.rad2deg(result.observations[index]["grasp_angle"].sum()))
-
-
-def _draw_episode(ax, shape: str, seed: int, result: EpisodeResult) -> None:
-    env = gym.make(ENV_ID, shape=shape).unwrapped
-    env.reset(seed=seed)  # the same surface the episode ran on
-    x, y, z = env.surface.mesh(36)
-    ax.plot_surface(x, y, z, color="0.85", alpha=0.25, linewidth=0.2, edgecolor="0.6")
-    traj = np.array([o["contact_point"] for o in result.observations])
-    for i, color in enumerate(("tab:blue", "tab:orange")):
-        ax.plot(*traj[:, i].T, color=color, lw=1.8)
-        ax.scatter(*traj[0, i], color=color, s=18, marker="o")
-    last = result.observations[-1]
-    c, n = last["contact_point"], last["contact_normal"]
-    ok = result.is_success
-    ax.plot(*c.T, ls="--", color="k", lw=1.0)
-    scale = 0.35 * env.surface.bounding_radius
-    ax.quiver(*c.T, *(scale * n).T, color="tab:green" if ok else "tab:red", lw=1.5)
-    r = max(np.abs(x).max(), np.abs(y).max(), np.abs(z).max())
-    ax.set_xlim(-r, r)
-    ax.set_ylim(-r, r)
-    ax.set_zlim(-r, r)
-    ax.set_box_aspect((1, 1, 1))
-    ax.set_axis_off()
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     seeds = [args.seed + k for k in range(args.trials)]
-    start = time.perf_counter()
-    outcomes = convergence(args.shapes, args.methods, seeds, args.workers)
-    rates = {s: {m: float(np.mean(outcomes[s][m])) for m in args.methods} for s in args.shapes}
-    print_table(rates, args.trials)
-    print(f"({time.perf_counter() - start:.1f} s)")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(rates, indent=2) + "\n")
-        print(f"wrote {args.json}")
-    if args.plots:
-        plot_figures(outcomes, seeds, args.plots)
+    tables: dict[str, dict[str, dict[str, float]]] = {}
+    counts: dict[str, dict[str, dict[str, dict[str, int]]]] = {}
+    for m in args.contacts:
+        start = time.perf_counter()
+        if m == 2:
+            methods = tuple(x for x in args.methods if x in METHODS)
+            outcomes = convergence(args.shapes, methods, seeds, args.workers)
+            rates = {s: {x: float(np.mean(outcomes[s][x])) for x in methods} for s in args.shapes}
+            print_table(rates, args.trials)
+        else:
+            classes = table1_contacts.contact_outcomes(
+                m, args.shapes, args.methods, seeds, args.workers
+            )
+            rates = table1_contacts.rates_of(classes)
+            counts[str(m)] = table1_contacts.outcome_counts(classes)
+            table1_contacts.print_contact_table(m, classes)
+        print(f"({time.perf_counter() - start:.1f} s)")
+        tables[str(m)] = rates
+        if args.plots and m == 2:
+            plot_figures(outcomes, seeds, args.plots)
+        elif args.plots:
+            table1_contacts.plot_contact_figures(m, classes, seeds, args.plots)
+    _write(args.json, tables["2"] if args.contacts == (2,) else tables)
+    _write(args.outcomes, counts)
     return 0
+
+
+def _write(path: Path | None, data: dict) -> None:
+    if path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(data, indent=2) + "\n")
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":
