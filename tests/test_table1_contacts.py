@@ -28,7 +28,9 @@ def test_contacts_tables_and_json_keyed_by_m(tmp_path: Path, capsys) -> None:
     assert set(counts) == {"3"}
     for per_method in counts["3"].values():
         for c in per_method.values():
+            gaps = c.pop("median_gap")
             assert set(c) == set(OUTCOMES) and sum(c.values()) == 2
+            assert set(gaps) <= set(OUTCOMES) and all(g >= 0 for g in gaps.values())
     for shape, per_method in rates["3"].items():
         for method, rate in per_method.items():
             assert rate == counts["3"][shape][method]["converged"] / 2

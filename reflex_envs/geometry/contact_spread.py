@@ -17,20 +17,23 @@ angles' gradients [rad/m], so they add to them):
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 Array = np.ndarray
 
 
-def pair_differences(points: Array) -> tuple[Array, Array, Array]:
-    """Indices ``(i, j)`` of every pair i < j and c_i - c_j [m], shape ``(m (m - 1) / 2, 3)``."""
-    i, j = np.triu_indices(len(points), k=1)
-    return i, j, points[i] - points[j]
+@lru_cache(maxsize=32)
+def _pairs(m: int) -> tuple[Array, Array]:
+    return np.triu_indices(m, k=1)
 
 
 def pair_distances(points: Array) -> Array:
     """|c_i - c_j| [m] for every pair i < j, in ``np.triu_indices`` order."""
-    _, _, d = pair_differences(_check(points))
+    points = _check(points)
+    i, j = _pairs(len(points))
+    d = points[i] - points[j]
     return np.sqrt(np.einsum("ij,ij->i", d, d))
 
 
@@ -66,15 +69,12 @@ def separation_barrier_gradient(points: Array, min_distance: float) -> Array:
 
 
 def _pair_gradient(points: Array, threshold: float) -> Array:
-    i, j, diff = pair_differences(points)
-    dist2 = np.einsum("ij,ij->i", diff, diff)
-    active = (dist2 > 0.0) & (dist2 < threshold**2)
-    push = np.zeros_like(diff)
-    push[active] = diff[active] / dist2[active, None]
-    grad = np.zeros_like(points)
-    np.add.at(grad, i, -push)
-    np.add.at(grad, j, push)
-    return grad
+    """-sum_{j: 0 < |c_i - c_j| < threshold} (c_i - c_j) / |c_i - c_j|^2 for each i."""
+    diff = points[:, None, :] - points[None, :, :]  # [i, j] = c_i - c_j
+    dist2 = np.einsum("ijk,ijk->ij", diff, diff)
+    active = (dist2 > 0.0) & (dist2 < threshold**2)  # excludes i = j
+    weight = np.divide(1.0, dist2, out=np.zeros_like(dist2), where=active)
+    return -np.einsum("ij,ijk->ik", weight, diff)
 
 
 def _check(points: Array) -> Array:

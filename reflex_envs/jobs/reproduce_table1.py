@@ -53,7 +53,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--contacts", default="2", help="comma-separated numbers of contacts m, each in 2-16"
     )
     parser.add_argument(
-        "--outcomes", type=Path, help="with m >= 3: write {m: {shape: {method: {outcome: n}}}}"
+        "--outcomes",
+        type=Path,
+        help="with m >= 3: write {m: {shape: {method: {outcome: count, median_gap: {...}}}}}",
     )
     parser.add_argument("--workers", type=int, default=1, help="parallel worker processes")
     parser.add_argument(
@@ -233,11 +235,11 @@ def main(argv: list[str] | None = None) -> int:
             rates = {s: {x: float(np.mean(outcomes[s][x])) for x in methods} for s in args.shapes}
             print_table(rates, args.trials)
         else:
-            classes = table1_contacts.contact_outcomes(
+            classes, gaps = table1_contacts.contact_outcomes(
                 m, args.shapes, args.methods, seeds, args.workers
             )
             rates = table1_contacts.rates_of(classes)
-            counts[str(m)] = table1_contacts.outcome_counts(classes)
+            counts[str(m)] = table1_contacts.outcome_counts(classes, gaps)
             table1_contacts.print_contact_table(m, classes)
         print(f"({time.perf_counter() - start:.1f} s)")
         tables[str(m)] = rates

@@ -14,6 +14,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 from tqdm import tqdm
 
 from policies.reflex.antipodal_policy import AntipodalPolicy
@@ -39,11 +40,18 @@ def run_contact_trial(
         env.close()
 
 
-def _run_chunk(shape: str, method: str, n_contacts: int, seeds: list[int]) -> list[str]:
+def _run_chunk(
+    shape: str, method: str, n_contacts: int, seeds: list[int]
+) -> list[tuple[str, float]]:
+    """(outcome, closest pair distance at the end / bounding radius) for each seed."""
     env = gym.make(ENV_ID, shape=shape, n_contacts=n_contacts)
     policy = AntipodalPolicy(method)
     step = env.unwrapped.step_length
-    out = [classify_outcome(run_episode(env, policy, seed=s, record=True), step) for s in seeds]
+    out = []
+    for seed in seeds:
+        result = run_episode(env, policy, seed=seed, record=True)
+        gap = result.final_info["min_pair_distance"] / env.unwrapped.surface.bounding_radius
+        out.append((classify_outcome(result, step), gap))
     env.close()
     return out
 
@@ -70,8 +78,9 @@ def contact_outcomes(
     methods: tuple[str, ...],
     seeds: list[int],
     workers: int,
-) -> dict[str, dict[str, list[str]]]:
-    """The outcome (one of ``OUTCOMES``) of every (shape, method, seed) with m contacts."""
+) -> tuple[dict[str, dict[str, list[str]]], dict[str, dict[str, list[float]]]]:
+    """The outcome (one of ``OUTCOMES``) of every (shape, method, seed) with m contacts, and the
+    closest pair's distance at the end over the surface's bounding radius."""
     jobs = [
         (shape, method, n_contacts, seeds[i : i + CHUNK])
         for shape in shapes
@@ -80,9 +89,11 @@ def contact_outcomes(
     ]
     outcomes = run_chunks(_run_chunk, jobs, workers, desc=f"Table I, m = {n_contacts}")
     results: dict[str, dict[str, list[str]]] = {s: {m: [] for m in methods} for s in shapes}
+    gaps: dict[str, dict[str, list[float]]] = {s: {m: [] for m in methods} for s in shapes}
     for (shape, method, _, _), outcome in zip(jobs, outcomes, strict=True):
-        results[shape][method].extend(outcome)
-    return results
+        results[shape][method].extend(o for o, _ in outcome)
+        gaps[shape][method].extend(g for _, g in outcome)
+    return results, gaps
 
 
 def rates_of(outcomes: dict[str, dict[str, list[str]]]) -> dict[str, dict[str, float]]:
@@ -120,12 +131,25 @@ def print_contact_table(n_contacts: int, outcomes: dict[str, dict[str, list[str]
         print(method.upper().ljust(16) + "".join(c.rjust(20) for c in cells))
 
 
-def outcome_counts(outcomes: dict[str, dict[str, list[str]]]) -> dict[str, dict[str, dict]]:
-    """{shape: {method: {outcome: count}}} over ``OUTCOMES``."""
-    return {
-        s: {m: {o: runs.count(o) for o in OUTCOMES} for m, runs in per.items()}
-        for s, per in outcomes.items()
-    }
+def outcome_counts(
+    outcomes: dict[str, dict[str, list[str]]], gaps: dict[str, dict[str, list[float]]]
+) -> dict[str, dict[str, dict]]:
+    """{shape: {method: {outcome: count, ..., "median_gap": {outcome: median}}}}: the counts over
+    ``OUTCOMES`` and, per outcome that occurred, the median closest-pair distance at the end over
+    the bounding radius."""
+    table: dict[str, dict[str, dict]] = {}
+    for s, per in outcomes.items():
+        table[s] = {}
+        for m, runs in per.items():
+            cell: dict = {o: runs.count(o) for o in OUTCOMES}
+            pairs = list(zip(runs, gaps[s][m], strict=True))
+            cell["median_gap"] = {
+                o: round(float(np.median([g for r, g in pairs if r == o])), 4)
+                for o in OUTCOMES
+                if o in runs
+            }
+            table[s][m] = cell
+    return table
 
 
 def best_variant(outcomes: dict[str, dict[str, list[str]]]) -> str | None:
