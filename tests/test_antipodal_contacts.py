@@ -160,3 +160,18 @@ def test_on_a_sphere_direct_cfgd_merges_contacts_and_the_spread_variant_does_not
     assert sum(i["is_degenerate"] for i in direct) >= 3
     assert all(i["is_success"] for i in spread)
     assert min(i["min_pair_distance"] for i in spread) > 0.2 * 0.04
+
+
+@pytest.mark.parametrize("shape", ["ellipsoid", "superquadric", "torus"])
+def test_default_separation_is_far_below_two_contact_grasps(shape: str) -> None:
+    """Converged two-contact CFGD grasps end with their contacts at least 0.4 bounding radii
+    apart, twice the default separation: the separation changes no two-contact result."""
+    env = gym.make(ENV_ID, shape=shape)
+    policy = AntipodalPolicy("cfgd")
+    for seed in range(8):
+        obs, info = env.reset(seed=seed)
+        terminated = truncated = False
+        while not (terminated or truncated):
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        assert terminated and info["is_success"]
+        assert info["min_pair_distance"] >= 0.4 * env.unwrapped.surface.bounding_radius
