@@ -162,7 +162,7 @@ def best_variant(outcomes: dict[str, dict[str, list[str]]]) -> str | None:
 def plot_contact_figures(
     n_contacts: int, outcomes: dict[str, dict[str, list[str]]], seeds: list[int], out: Path
 ) -> None:
-    """Fig. 6 for m contacts (direct CFGD vs the best variant) and the failure cases."""
+    """Fig. 6 for m contacts (direct CFGD vs the best variant) and the failure cases of both."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -181,4 +181,7 @@ def plot_contact_figures(
             plt, run, n_contacts, outcomes, variant, seeds, out
         )
         print(f"wrote {path}")
-    print(f"wrote {table1_plots.plot_failures(plt, run, n_contacts, outcomes, seeds, out)}")
+    ran = tuple(outcomes[next(iter(outcomes))])
+    rows = tuple(x for x in ("cfgd", variant) if x in ran) or ran[:1]
+    path = table1_plots.plot_failures(plt, run, n_contacts, outcomes, rows, seeds, out)
+    print(f"wrote {path}")

@@ -77,41 +77,47 @@ def plot_direct_vs_variant(
             ax.set_title(_title(method, shape, seeds[pick], result, outcome), fontsize=8)
     fig.suptitle(
         f"{n_contacts} contacts: direct CFGD (top) vs {variant.upper()} (bottom); "
-        "green normals = non-degenerate equilibrium, d = separation"
+        "green normals = non-degenerate equilibrium, d = separation",
+        y=0.995,
     )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     path = out / f"fig6_m{n_contacts}_cfgd_vs_{variant}.png"
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
 
 
-def plot_failures(plt, run, n_contacts: int, outcomes: dict, seeds: list[int], out: Path) -> Path:
-    """One episode of each failure outcome (degenerate, stationary, cycle, drifting) that occurred,
-    the first found scanning methods, then families, then trials."""
-    found = []
-    for outcome in OUTCOMES[1:]:
-        hit = next(
-            (
-                (shape, method, k)
-                for method in outcomes[next(iter(outcomes))]
-                for shape in outcomes
-                for k, o in enumerate(outcomes[shape][method])
-                if o == outcome
-            ),
-            None,
-        )
-        if hit:
-            found.append((outcome, *hit))
-    fig = plt.figure(figsize=(4.4 * max(1, len(found)), 4.8))
-    for col, (outcome, shape, method, k) in enumerate(found):
-        ax = fig.add_subplot(1, max(1, len(found)), col + 1, projection="3d")
-        result = run(shape, method, seeds[k])
-        draw_episode(ax, shape, seeds[k], result)
-        ax.set_title(_title(method, shape, seeds[k], result, outcome), fontsize=8)
-    fig.suptitle(f"{n_contacts} contacts: how episodes fail (red normals: no success)")
-    fig.tight_layout()
+def plot_failures(
+    plt, run, n_contacts: int, outcomes: dict, methods: tuple[str, ...], seeds: list[int], out: Path
+) -> Path:
+    """One row per method, one column per failure outcome (degenerate, stationary, cycle,
+    drifting): the first trial (over families, then seeds) that ended so; blank where none did."""
+    failures = OUTCOMES[1:]
+    fig = plt.figure(figsize=(4.2 * len(failures), 4.6 * len(methods)))
+    for row, method in enumerate(methods):
+        for col, outcome in enumerate(failures):
+            hit = next(
+                (
+                    (shape, k)
+                    for shape in outcomes
+                    for k, o in enumerate(outcomes[shape][method])
+                    if o == outcome
+                ),
+                None,
+            )
+            ax = fig.add_subplot(len(methods), len(failures), row * len(failures) + col + 1,
+                                 projection="3d")  # fmt: skip
+            if hit is None:
+                ax.set_axis_off()
+                ax.set_title(f"{method.upper()}: no {outcome} episode", fontsize=8)
+                continue
+            shape, k = hit
+            result = run(shape, method, seeds[k])
+            draw_episode(ax, shape, seeds[k], result)
+            ax.set_title(_title(method, shape, seeds[k], result, outcome), fontsize=8)
+    fig.suptitle(f"{n_contacts} contacts: how episodes fail (red normals: no success)", y=0.995)
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     path = out / f"fig7_m{n_contacts}_failures.png"
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
