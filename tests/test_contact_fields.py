@@ -10,6 +10,7 @@ from policies.reflex.fields import (
     SPREAD_WEIGHT,
     barrier_cfgd_velocity,
     cfgd_velocity,
+    m_contact_adjustment_velocity,
     null_space_spread_cfgd_velocity,
     spread_cfgd_velocity,
     tangent_projection,
@@ -72,3 +73,10 @@ def test_barrier_variant_is_plain_cfgd_when_contacts_are_spread() -> None:
     assert not np.allclose(
         barrier_cfgd_velocity(squeezed, n, 0.05), cfgd_velocity(squeezed, n, 0.05)
     )
+
+
+def test_the_adopted_m_contact_field_is_cfgd_for_two_and_the_barrier_variant_beyond() -> None:
+    for m in (2, 3, 4):
+        c, n = _contacts(7, m)
+        expected = cfgd_velocity(c, n, 0.05) if m == 2 else barrier_cfgd_velocity(c, n, 0.05)
+        np.testing.assert_array_equal(m_contact_adjustment_velocity(c, n, 0.05), expected)

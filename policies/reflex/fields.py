@@ -132,6 +132,23 @@ def barrier_cfgd_velocity(
     return cfgd_velocity(points, normals, speed) + _without_component(push, g)
 
 
+def m_contact_adjustment_velocity(points: Array, normals: Array, speed: float) -> Array:
+    """The adjustment field adopted for m contacts [m/s]: eq. (8) for two, and for m >= 3 the
+    separation-barrier variant :func:`barrier_cfgd_velocity`, the one variant of eq. (8) that
+    converges to non-degenerate grasps at least as often as eq. (8) on every Table I family with
+    three and four contacts (docs/results.md).
+
+    Args:
+        points: contact points c_i [m], world frame, shape ``(m, 3)``, m >= 2.
+        normals: unit contact normals n_i (into the object), world frame, shape ``(m, 3)``.
+        speed: V_a [m^2/s].
+
+    Returns:
+        Tangential contact velocities [m/s], world frame, shape ``(m, 3)``.
+    """
+    return barrier_cfgd_velocity(points, normals, speed)
+
+
 def _without_component(v: Array, g: Array) -> Array:
     """v minus its projection on g, both ``(m, 3)`` read as one 3m vector."""
     gg = float(np.sum(g * g))
