@@ -72,7 +72,7 @@ class AntipodalPolicy:
         docstring)."""
         return self._field(points, normals, self.speed)
 
-    def _check(self, observation: Any) -> ObservationCheck:
+    def _check_for(self, observation: Any) -> ObservationCheck:
         """The check for the m of ``observation["contact_point"]`` (its second-last axis)."""
         shape = np.shape(observation.get(_KEYS[0])) if isinstance(observation, Mapping) else ()
         m = shape[-2] if len(shape) in (2, 3) and shape[-1] == 3 and shape[-2] >= 2 else 2
@@ -95,7 +95,7 @@ class AntipodalPolicy:
         """Action for one observation, or a batch (leading axis) as from a VecEnv. Both entries
         are checked first: (m, 3) or (n, m, 3) with m >= 2, n >= 1, numeric, finite (else a
         ValueError or TypeError naming the entry)."""
-        obs, batch = self._check(observation)(observation)
+        obs, batch = self._check_for(observation)(observation)
         points, normals = obs["contact_point"], obs["contact_normal"]
         if batch is not None:
             return np.stack([self._act(p, n) for p, n in zip(points, normals, strict=True)]), state
