@@ -17,10 +17,10 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-from policies.reflex.antipodal_policy import AntipodalPolicy
+from reflex_envs.benchmarking import resolve_policy
 from reflex_envs.benchmarking.contact_outcomes import OUTCOMES, classify_outcome
 from reflex_envs.benchmarking.summary import binomial_ci95
-from reflex_envs.evaluation import EpisodeResult, run_episode
+from reflex_envs.evaluation import EpisodeResult, Policy, run_episode
 
 ENV_ID = "ReflexEnvs/Antipodal-v0"
 VARIANTS = ("cfgd_spread", "cfgd_nullspread", "cfgd_barrier")
@@ -29,13 +29,22 @@ CHUNK = 10
 """Seeds per job (progress shows per chunk)."""
 
 
+def contact_policy(method: str) -> Policy:
+    """The Antipodal-v0 policy running ``method``: the registry's ``antipodal_pgd`` or
+    ``antipodal_cfgd``, or, for a variant, that policy's class built with the variant's name
+    (this layer imports nothing from the policies package)."""
+    if method in ("pgd", "cfgd"):
+        return resolve_policy(f"antipodal_{method}")
+    return type(resolve_policy("antipodal_cfgd"))(method)
+
+
 def run_contact_trial(
     shape: str, method: str, n_contacts: int, seed: int, record: bool = True
 ) -> EpisodeResult:
     """One episode of ``method`` with ``n_contacts`` contacts on a ``shape`` drawn from ``seed``."""
     env = gym.make(ENV_ID, shape=shape, n_contacts=n_contacts)
     try:
-        return run_episode(env, AntipodalPolicy(method), seed=seed, record=record)
+        return run_episode(env, contact_policy(method), seed=seed, record=record)
     finally:
         env.close()
 
@@ -45,7 +54,7 @@ def _run_chunk(
 ) -> list[tuple[str, float]]:
     """(outcome, closest pair distance at the end / bounding radius) for each seed."""
     env = gym.make(ENV_ID, shape=shape, n_contacts=n_contacts)
-    policy = AntipodalPolicy(method)
+    policy = contact_policy(method)
     step = env.unwrapped.step_length
     out = []
     for seed in seeds:
