@@ -129,7 +129,7 @@ def test_policy_reads_m_from_the_observation(method: str, field) -> None:
     np.testing.assert_allclose(action, v / max(1.0, np.abs(v).max()), rtol=1e-6, atol=1e-7)
     two, _ = policy.predict(gym.make(ENV_ID).reset(seed=3)[0])  # the same policy, m = 2
     assert two.shape == (2, 3)
-    with pytest.raises(ValueError, match="contact_normal"):
+    with pytest.raises(ValueError, match=r"contact_point'\] must have shape \(2, 3\)"):
         policy.predict({"contact_point": obs["contact_point"], "contact_normal": np.zeros((2, 3))})
 
 

@@ -73,9 +73,16 @@ class AntipodalPolicy:
         return self._field(points, normals, self.speed)
 
     def _check_for(self, observation: Any) -> ObservationCheck:
-        """The check for the m of ``observation["contact_point"]`` (its second-last axis)."""
-        shape = np.shape(observation.get(_KEYS[0])) if isinstance(observation, Mapping) else ()
-        m = shape[-2] if len(shape) in (2, 3) and shape[-1] == 3 and shape[-2] >= 2 else 2
+        """The check for the m of the observation: the second-last axis of ``contact_normal``
+        (else of ``contact_point``), so that a ``contact_point`` of another m is what the check
+        names."""
+        m = 2
+        if isinstance(observation, Mapping):
+            for key in reversed(_KEYS):
+                shape = np.shape(observation.get(key))
+                if len(shape) in (2, 3) and shape[-1] == 3 and shape[-2] >= 2:
+                    m = shape[-2]
+                    break
         if m not in self._checks:
             self._checks[m] = _observation_check(m)
         return self._checks[m]
