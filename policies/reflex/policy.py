@@ -9,47 +9,45 @@ action ``clip(qdot / v_max, -1, 1)`` with the lift flag set once the lift is req
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import mujoco
 import numpy as np
 
+from policies.reflex.adjustment import METHODS, Field
 from policies.reflex.fields import (
-    cfgd_velocity,
     closing_velocity,
     contact_offset_angle,
     normal_closing_velocity,
     orientation_velocity,
-    pgd_velocity,
     with_normal_push,
 )
 from policies.reflex.grip import HoldForce
+from policies.reflex.hand import (
+    DEFAULT_FINGERTIPS,
+    OBSERVATION_KEYS,
+    PolicyHand,
+    default_controller,
+    fingertips_in,
+)
 from policies.reflex.modes import Mode, ModeDecision, ReflexModes
 from policies.reflex.params import ReflexParams
 from reflex_envs.checks import check_choice
 from reflex_envs.control import FingertipController
-from reflex_envs.envs.grasp_interface import encode_action, grasp_observation_space
-from reflex_envs.envs.validation import ObservationCheck
+from reflex_envs.envs.grasp_interface import encode_action
 from reflex_envs.geometry.vec3 import cross, dot, norm
-from reflex_envs.sim.scene import build_controller_model
 
-Field = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
-
-METHODS: dict[str, Field | None] = {"cfgd": cfgd_velocity, "pgd": pgd_velocity, "vanilla": None}
-"""Adjustment field per method: eq. (8), eq. (4), or none (closing, then the lift at once)."""
-
-OBSERVATION_KEYS = (
-    "qpos",
-    "fingertip_pos",
-    "fingertip_quat",
-    "tactile_prob",
-    "tactile_point",
-    "tactile_force",
-    "contact_point",
-    "contact_normal",
-)
-"""The observation entries the policy reads (proprioception and the tactile reading)."""
+__all__ = [
+    "OBSERVATION_KEYS",
+    "ReflexPolicy",
+    "adjusting_twists",
+    "closing_twists",
+    "holding_speed",
+    "normal_force",
+    "quat_to_rotation",
+    "rolling_velocity",
+]
 
 
 def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
@@ -224,34 +222,40 @@ class ReflexPolicy:
         params: ReflexParams | None = None,
         controller: FingertipController | None = None,
     ) -> None:
-        check_choice("method", method, tuple(METHODS))
+        check_choice("method", method, METHODS)
         if params is not None and not isinstance(params, ReflexParams):
             raise TypeError(f"params must be a ReflexParams or None, got {type(params).__name__}")
         self.method = method
         self.params = params or ReflexParams()
         if controller is not None and not isinstance(controller, FingertipController):
             raise TypeError(f"controller must be a FingertipController or None, got {controller!r}")
-        if controller is None:
-            controller = FingertipController(
-                build_controller_model(),
-                horizon=self.params.horizon,
-                min_distance=self.params.min_distance,
-                damping=self.params.damping,
-            )
-        self.controller = controller
-        self._field = METHODS[method]
-        robot = controller.robot
-        self._v_max = robot.v_max
-        self._reference = robot.reference_local
-        self._radius = robot.fingertip_radius
-        self._n_joints = len(robot.v_max)
-        self._check = ObservationCheck(
-            grasp_observation_space(robot), OBSERVATION_KEYS, owner="ReflexPolicy"
-        )
+        self._hands: dict[int, PolicyHand] = {}
+        self._fixed = controller is not None
+        self._m = DEFAULT_FINGERTIPS
+        if controller is not None:
+            hand = PolicyHand.of(controller, method)
+            self._m = hand.n_fingertips
+            self._hands[self._m] = hand
         self._modes: list[ReflexModes] = []
         self._grips: list[HoldForce] = []
         self.last_decisions: list[ModeDecision | None] = []
         """Each env's mode decision of the latest call (for inspection and logging)."""
+
+    @property
+    def controller(self) -> FingertipController:
+        """The eq. (6) QP of the hand the policy drives now (the latest observation's m
+        fingertips; two before any observation)."""
+        return self._hand(self._m).controller
+
+    def _hand(self, n_fingertips: int) -> PolicyHand:
+        """The hand with ``n_fingertips`` fingertips, its default controller built on first use
+        with the params' horizon, safety margin and damping."""
+        hand = self._hands.get(n_fingertips)
+        if hand is None:
+            p = self.params
+            controller = default_controller(n_fingertips, p.horizon, p.min_distance, p.damping)
+            hand = self._hands[n_fingertips] = PolicyHand.of(controller, self.method)
+        return hand
 
     def reset(self) -> None:
         """Start a new episode in every env: closing, nothing retained."""
@@ -276,7 +280,10 @@ class ReflexPolicy:
         ValueError (TypeError for a non-numeric one) naming it, and the policy's state is left
         as it was.
         """
-        obs, batch = self._check(observation)
+        m = self._m if self._fixed else fingertips_in(observation, self._m)
+        hand = self._hand(m)
+        obs, batch = hand.check(observation)
+        self._m = m
         batched = batch is not None
         n = batch if batched else 1
         if episode_start is not None and np.size(episode_start) != n:
@@ -284,30 +291,36 @@ class ReflexPolicy:
                 f"episode_start must have one entry per observation ({n}), "
                 f"got shape {np.shape(episode_start)}"
             )
-        while len(self._modes) < n:
-            self._modes.append(ReflexModes(self.params, adjust=self._field is not None))
-            self._grips.append(HoldForce(self.params))
-            self.last_decisions.append(None)
+        adjust = hand.field is not None
+        for k in range(n):
+            if k == len(self._modes):
+                self._modes.append(ReflexModes(self.params, adjust, m))
+                self._grips.append(HoldForce(self.params, m))
+                self.last_decisions.append(None)
+            elif self._modes[k].n_fingertips != m:  # another hand: a new episode
+                self._modes[k] = ReflexModes(self.params, adjust, m)
+                self._grips[k] = HoldForce(self.params, m)
         if episode_start is not None:
             for k, start in enumerate(np.asarray(episode_start, dtype=bool).reshape(-1)):
                 if start:
                     self._modes[k].reset()
                     self._grips[k].reset()
         if not batched:
-            return self._act(obs, 0), state
-        return np.stack([self._act({k: v[i] for k, v in obs.items()}, i) for i in range(n)]), state
+            return self._act(hand, obs, 0), state
+        batch_obs = ({k: v[i] for k, v in obs.items()} for i in range(n))
+        return np.stack([self._act(hand, o, i) for i, o in enumerate(batch_obs)]), state
 
-    def _act(self, obs: dict[str, np.ndarray], env: int) -> np.ndarray:
+    def _act(self, hand: PolicyHand, obs: dict[str, np.ndarray], env: int) -> np.ndarray:
         decision = self._modes[env].update(
             obs["tactile_prob"], obs["contact_point"], obs["contact_normal"]
         )
         self.last_decisions[env] = decision
         if decision.mode is Mode.LIFTING:
-            return encode_action(np.zeros(self._n_joints), lift=True)
+            return encode_action(np.zeros(hand.n_joints), lift=True)
         pos = obs["fingertip_pos"]
         force = normal_force(obs["tactile_force"], obs["tactile_point"])
         hold_force = None  # squeeze_force; vanilla never raises it
-        if self._field is not None and self.params.squeeze_detect_margin > 0.0:
+        if hand.field is not None and self.params.squeeze_detect_margin > 0.0:
             hold_force = self._grips[env].update(decision.sensed, force)
         if decision.mode is Mode.ADJUSTING:
             linear, angular, weights = adjusting_twists(
@@ -315,16 +328,16 @@ class ReflexPolicy:
                 pos,
                 quat_to_rotation(obs["fingertip_quat"]),
                 force,
-                self._reference,
-                self._radius,
-                self._field,
+                hand.reference_local,
+                hand.radius,
+                hand.field,
                 self.params,
                 hold_force,
             )
         else:
             linear = closing_twists(decision, pos, force, self.params, hold_force)
             angular, weights = None, (0.0,) * len(pos)
-        result = self.controller.track(obs["qpos"], linear, angular, weights)
+        result = hand.controller.track(obs["qpos"], linear, angular, weights)
         # min(max(.)) is np.clip's arithmetic without its dispatch (qdot is finite)
-        fraction = np.minimum(np.maximum(result.qdot / self._v_max, -1.0), 1.0)
+        fraction = np.minimum(np.maximum(result.qdot / hand.v_max, -1.0), 1.0)
         return encode_action(fraction, lift=False)

@@ -1,0 +1,46 @@
+"""Which grasp-adjustment field the reflex policy tracks, per method and number of contacts.
+
+The one place that picks the field: :func:`adjustment_field`. For two contacts it is the
+paper's eq. (8) (CFGD) or eq. (4) (PGD). For m contacts both fields take their direct m-contact
+form (:mod:`policies.reflex.fields`): the stability angles phi_i = angle(n_i, cbar - c_i) to the
+contacts' centroid cbar, f = sum_i phi_i, PGD descending f, CFGD moving each contact down the
+other contacts' angles, sum_{j != i} grad_{c_i} phi_j. A variant adopted for m >= 3 replaces
+the entry of :data:`M_CONTACT_FIELDS`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from policies.reflex.fields import cfgd_velocity, pgd_velocity
+from reflex_envs.checks import check_choice
+
+Field = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
+"""``(points (m, 3) [m], normals (m, 3), V_a [m^2/s]) -> tangential velocities (m, 3) [m/s]``."""
+
+METHODS = ("cfgd", "pgd", "vanilla")
+"""Reflex methods: eq. (8), eq. (4), or none (closing, then the lift at once)."""
+
+TWO_CONTACT_FIELDS: dict[str, Field | None] = {
+    "cfgd": cfgd_velocity,
+    "pgd": pgd_velocity,
+    "vanilla": None,
+}
+"""The paper's fields for two fingertips, exactly eq. (8) and eq. (4)."""
+
+M_CONTACT_FIELDS: dict[str, Field | None] = {
+    "cfgd": cfgd_velocity,
+    "pgd": pgd_velocity,
+    "vanilla": None,
+}
+"""The fields for m >= 3 fingertips: today the direct generalisation of eq. (8) and (4)."""
+
+
+def adjustment_field(method: str, n_contacts: int) -> Field | None:
+    """The adjustment field of ``method`` for ``n_contacts`` fingertips (None for vanilla)."""
+    check_choice("method", method, METHODS)
+    if n_contacts < 2:
+        raise ValueError(f"grasp adjustment needs at least 2 contacts, got {n_contacts}")
+    return (TWO_CONTACT_FIELDS if n_contacts == 2 else M_CONTACT_FIELDS)[method]

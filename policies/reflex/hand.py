@@ -1,0 +1,110 @@
+"""The arm-hand a reflex policy drives, known from its controller or from an observation's shapes.
+
+:class:`PolicyHand` bundles what :class:`~policies.ReflexPolicy` needs of a hand with m
+fingertips: its eq. (6) controller, the joint velocity limits, the fingertip radius and
+reference points, the adjustment field for m contacts and the check of the observation entries
+the policy reads. :func:`fingertips_in` reads m from an observation (``fingertip_pos`` has shape
+(m, 3), or (n, m, 3) for a batch), :func:`default_controller` builds the controller of the
+shipped arm-hand with m fingertips.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from policies.reflex.adjustment import Field, adjustment_field
+from reflex_envs.control import FingertipController
+from reflex_envs.envs.grasp_interface import grasp_observation_space
+from reflex_envs.envs.validation import ObservationCheck
+from reflex_envs.sim.scene import build_controller_model
+
+DEFAULT_FINGERTIPS = 2
+"""m before any observation has said otherwise: the paper's two-finger hand."""
+
+OBSERVATION_KEYS = (
+    "qpos",
+    "fingertip_pos",
+    "fingertip_quat",
+    "tactile_prob",
+    "tactile_point",
+    "tactile_force",
+    "contact_point",
+    "contact_normal",
+)
+"""The observation entries the policy reads (proprioception and the tactile reading)."""
+
+
+@dataclass(frozen=True)
+class PolicyHand:
+    """One arm-hand as the policy sees it (SI units; arrays follow the controller's joints)."""
+
+    controller: FingertipController
+    v_max: np.ndarray
+    """Joint velocity limits [rad/s], (n_joints,)."""
+    reference_local: np.ndarray
+    """x_{i,r} - x_i in each fingertip frame [m], (m, 3)."""
+    radius: float
+    """Fingertip sphere radius r [m]."""
+    field: Field | None
+    """The adjustment field for m contacts (None: vanilla)."""
+    check: ObservationCheck
+    """Checks the :data:`OBSERVATION_KEYS` entries against the hand's observation space."""
+
+    @property
+    def n_fingertips(self) -> int:
+        return len(self.reference_local)
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.v_max)
+
+    @classmethod
+    def of(cls, controller: FingertipController, method: str) -> PolicyHand:
+        """The hand of ``controller``, adjusted with ``method``'s field."""
+        robot = controller.robot
+        return cls(
+            controller=controller,
+            v_max=robot.v_max,
+            reference_local=robot.reference_local,
+            radius=robot.fingertip_radius,
+            field=adjustment_field(method, len(robot.reference_local)),
+            check=ObservationCheck(
+                grasp_observation_space(robot), OBSERVATION_KEYS, owner="ReflexPolicy"
+            ),
+        )
+
+
+def fingertips_in(observation: Any, default: int) -> int:
+    """m from ``observation["fingertip_pos"]`` ((m, 3) or (n, m, 3)); ``default`` where that
+    entry is missing or malformed (the observation check then names what is wrong)."""
+    if not isinstance(observation, Mapping) or "fingertip_pos" not in observation:
+        return default
+    shape = np.shape(observation["fingertip_pos"])
+    if len(shape) not in (2, 3) or shape[-1] != 3:
+        return default
+    return int(shape[-2])
+
+
+def default_controller(
+    n_fingertips: int, horizon: float, min_distance: float, damping: float
+) -> FingertipController:
+    """The eq. (6) controller of the shipped arm-hand with ``n_fingertips`` fingertips.
+
+    Args:
+        n_fingertips: m.
+        horizon: Planning horizon H [s] of the position and collision limits.
+        min_distance: Collision safety margin eps_Gamma [m].
+        damping: Joint-velocity damping weight of the QP.
+    """
+    if n_fingertips != DEFAULT_FINGERTIPS:
+        raise ValueError(
+            f"ReflexPolicy drives the shipped arm-hand with 2 fingertips; the observation's "
+            f"fingertip_pos has {n_fingertips}"
+        )
+    return FingertipController(
+        build_controller_model(), horizon=horizon, min_distance=min_distance, damping=damping
+    )
