@@ -47,8 +47,9 @@ class ModeDecision:
     sensed: np.ndarray
     """Whether each fingertip senses a contact in this sample (before debouncing), bool (m,)."""
     mean_angle: float
-    """Measured mean grasp angle 0.5 (phi_1 + phi_2) [rad] of this sample; NaN unless every
-    fingertip senses contact in it and counts as touching, and once lifting."""
+    """Measured mean grasp angle (1/m) sum_i phi_i [rad] of this sample (0.5 (phi_1 + phi_2) for
+    two fingertips); NaN unless every fingertip senses contact in it and counts as touching,
+    and once lifting."""
     lift_angle: float = math.nan
     """The mean grasp angle [rad] the lift criterion tests: that of the contact points and
     normals averaged over the latest ``lift_window`` samples in which every fingertip senses

@@ -102,7 +102,7 @@ class ReflexParams:
     1 / |c_2 - c_1| before the tangent projection, so contacts 6 cm apart slide at up to
     V_a / 0.06 m = 5 cm/s."""
     adjust_speed_max: float = 0.03
-    """Cap on the adjustment field's fingertip speed [m/s]: above it both fingertips' field is
+    """Cap on the adjustment field's fingertip speed [m/s]: above it every fingertip's field is
     scaled down by one factor."""
     normal_speed: float = 0.0
     """V_n of eq. (10) [m/s]: x_des -> x_des - V_n n_i while adjusting (positive eases off)."""
@@ -143,7 +143,7 @@ class ReflexParams:
     """Joint-velocity damping weight of the QP [(m/s)^2 per (rad/s)^2]: keeps the joint motion
     small where a twist is expensive to track (the controller's default is 1e-6)."""
     lift_angle: float = math.radians(10.0)
-    """Stable-grasp threshold [rad] on the measured mean angle 0.5 (phi_1 + phi_2), as in the
+    """Stable-grasp threshold [rad] on the measured mean angle (1/m) sum_i phi_i, as in the
     paper's experiments (10 deg)."""
     contact_prob: float = CONTACT_THRESHOLD
     """A fingertip senses contact when its reported contact probability exceeds this [-]."""
@@ -167,7 +167,7 @@ class ReflexParams:
     adjusting (``adjust_timeout`` only counts adjusting, which a grasp that keeps losing its
     contacts never accumulates). The Grasp envs end at 8 s without a lift request (their
     ``max_episode_seconds``); a lift requested before that runs to its end, so 7.5 s (default)
-    leaves 100 samples to find both contacts. ``math.inf``: none (the paper's rule)."""
+    leaves 100 samples to find every contact. ``math.inf``: none (the paper's rule)."""
     control_period: float = 0.005
     """Time between two observations [s] (the sensor's 200 Hz), to count ``adjust_timeout``."""
 

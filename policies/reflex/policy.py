@@ -79,7 +79,7 @@ def rolling_velocity(
     A sphere of radius r whose centre moves at v (tangential) rolls without slip on a still
     surface of normal n at omega = (v x n) / r. Only what the hand can do without sweeping the
     arm is kept: each finger's own rotation about its flexion axis (fingertip frame y), and one
-    rotation of the whole hand about the mean finger axis (fingertip frame x) shared by both.
+    rotation of the whole hand about the mean finger axis (fingertip frame x) shared by all m.
 
     Args:
         tangential: Fingertip velocities in the contact tangent planes [m/s], (m, 3).

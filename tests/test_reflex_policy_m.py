@@ -1,0 +1,164 @@
+"""The reflex policy for m fingertips: the mode machine, the twists and the field choice for m = 3,
+and the policy on the three-finger arm-hand (ReflexEnvs/Grasp3F-v0)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from policies import ReflexParams
+from policies.reflex.adjustment import M_CONTACT_FIELDS, TWO_CONTACT_FIELDS, adjustment_field
+from policies.reflex.fields import cfgd_velocity, pgd_velocity, tangent_projection
+from policies.reflex.grip import HoldForce
+from policies.reflex.hand import fingertips_in
+from policies.reflex.modes import Mode, ReflexModes
+from policies.reflex.policy import adjusting_twists, closing_twists, rolling_velocity
+from reflex_envs.geometry import grasp_angles
+
+RADIUS = 0.01  # fingertip sphere radius [m]
+
+
+def ring(n: int, radius: float = 0.03, twist_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """n contacts evenly spaced on a horizontal circle, normals toward its axis turned by
+    ``twist_deg`` about world z (0: the normal lines meet at the centroid)."""
+    angles = 2.0 * np.pi * np.arange(n) / n
+    points = radius * np.stack([np.cos(angles), np.sin(angles), np.zeros(n)], axis=1)
+    c, s = math.cos(math.radians(twist_deg)), math.sin(math.radians(twist_deg))
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return points, -points / radius @ turn.T
+
+
+def feed(modes: ReflexModes, touching: list[bool], twist_deg: float, n: int):
+    points, normals = ring(len(touching), twist_deg=twist_deg)
+    prob = np.array([1.0 if t else 0.0 for t in touching])
+    normals = normals * prob[:, None]  # a zero normal means no contact
+    for _ in range(n):
+        decision = modes.update(prob, points, normals)
+    return decision
+
+
+# ---------------------------------------------------------------- mode machine for m contacts
+def test_three_fingertips_adjust_only_once_all_three_touch() -> None:
+    modes = ReflexModes(ReflexParams(), n_fingertips=3)
+    decision = feed(modes, [True, True, False], twist_deg=30.0, n=5)
+    assert decision.mode is Mode.CLOSING and decision.touching.tolist() == [True, True, False]
+    assert math.isnan(decision.mean_angle)
+    decision = feed(modes, [True, True, True], twist_deg=30.0, n=2)
+    assert decision.mode is Mode.ADJUSTING
+    assert decision.mean_angle == pytest.approx(math.radians(30.0))  # every phi_i is the twist
+    decision = feed(modes, [True, False, True], twist_deg=30.0, n=modes.params.loss_steps)
+    assert decision.mode is Mode.CLOSING  # one lost contact of three is enough
+
+
+def test_three_fingertips_lift_on_the_m_contact_angle() -> None:
+    p = ReflexParams()
+    modes = ReflexModes(p, n_fingertips=3)
+    decision = feed(modes, [True] * 3, twist_deg=3.0, n=p.contact_steps + p.lift_steps - 2)
+    assert decision.mode is Mode.ADJUSTING
+    assert feed(modes, [True] * 3, twist_deg=3.0, n=1).mode is Mode.LIFTING
+    vanilla = ReflexModes(p, adjust=False, n_fingertips=3)
+    assert feed(vanilla, [True, True, False], twist_deg=40.0, n=5).mode is Mode.CLOSING
+    assert feed(vanilla, [True] * 3, twist_deg=40.0, n=p.contact_steps).mode is Mode.LIFTING
+
+
+def test_the_lift_deadline_counts_for_three_fingertips() -> None:
+    p = ReflexParams(lift_deadline=0.1, adjust_timeout=math.inf)
+    modes = ReflexModes(p, n_fingertips=3)
+    late = int(round(p.lift_deadline / p.control_period))
+    assert feed(modes, [True, True, False], twist_deg=40.0, n=late + 5).mode is Mode.CLOSING
+    assert feed(modes, [True] * 3, twist_deg=40.0, n=p.contact_steps).mode is Mode.LIFTING
+
+
+def test_hold_force_learns_the_edge_on_any_of_three_fingertips() -> None:
+    p = ReflexParams(squeeze_detect_margin=2.0)
+    grip = HoldForce(p, n_fingertips=3)
+    on, off = np.array([True] * 3), np.array([True, True, False])
+    for _ in range(p.contact_steps):
+        grip.update(on, np.array([1.0, 1.0, 1.5]))
+    for _ in range(p.loss_steps):
+        target = grip.update(off, np.array([1.0, 1.0, 0.0]))
+    assert grip.edge_force == pytest.approx(1.5) and target == pytest.approx(3.0)
+
+
+# ---------------------------------------------------------------- fields and twists for m = 3
+def test_the_field_for_two_contacts_is_the_papers_and_for_three_the_m_contact_one() -> None:
+    assert adjustment_field("cfgd", 2) is cfgd_velocity is TWO_CONTACT_FIELDS["cfgd"]
+    assert adjustment_field("pgd", 2) is pgd_velocity
+    assert adjustment_field("vanilla", 2) is None and adjustment_field("vanilla", 3) is None
+    assert adjustment_field("cfgd", 3) is M_CONTACT_FIELDS["cfgd"]
+    assert adjustment_field("pgd", 4) is M_CONTACT_FIELDS["pgd"]
+    with pytest.raises(ValueError, match="at least 2 contacts"):
+        adjustment_field("cfgd", 1)
+    with pytest.raises(ValueError, match="cfgd, pgd, vanilla"):
+        adjustment_field("sgd", 3)
+
+
+@pytest.mark.parametrize("method", ["cfgd", "pgd"])
+def test_m_contact_field_vanishes_at_the_symmetric_grasp_and_turns_a_twisted_one(method) -> None:
+    field = adjustment_field(method, 3)
+    points, normals = ring(3)
+    np.testing.assert_allclose(field(points, normals, 0.003), 0.0, atol=1e-12)
+    points, normals = ring(3, twist_deg=20.0)
+    v = field(points, normals, 0.003)
+    np.testing.assert_allclose(tangent_projection(v, normals), v, atol=1e-12)
+    step = points + 1e-3 * v / np.abs(v).max()
+    assert grasp_angles(step, normals).sum() < grasp_angles(points, normals).sum()
+
+
+def test_closing_twists_of_three_fingertips() -> None:
+    p = ReflexParams()
+    points, normals = ring(3)
+    centres = points * (1.0 + RADIUS / 0.03) + np.array([0.0, 0.0, 0.2])
+    modes = ReflexModes(p, n_fingertips=3)
+    prob = np.array([1.0, 0.0, 0.0])
+    for _ in range(p.contact_steps):
+        decision = modes.update(prob, points, normals * prob[:, None])
+    linear = closing_twists(decision, centres, np.array([0.4, 0.0, 0.0]), p)
+    centroid = centres.mean(axis=0)
+    for i in (1, 2):  # eq. (2): toward the centroid of the three fingertips
+        direction = (centroid - centres[i]) / np.linalg.norm(centroid - centres[i])
+        np.testing.assert_allclose(linear[i], p.closing_speed * direction, atol=1e-12)
+    speed = p.squeeze_gain * (p.squeeze_force - 0.4)  # the touching one holds its force
+    np.testing.assert_allclose(linear[0], speed * normals[0], atol=1e-12)
+
+
+def test_adjusting_twists_of_three_fingertips_weigh_each_fingertip() -> None:
+    p = ReflexParams()
+    points, normals = ring(3, twist_deg=25.0)
+    centres = points - RADIUS * normals
+    modes = ReflexModes(p, n_fingertips=3)
+    for _ in range(p.contact_steps):
+        decision = modes.update(np.ones(3), points, normals)
+    assert decision.mode is Mode.ADJUSTING
+    # Fingertip frames: z along the normal, so the reference point (+z) is the contact.
+    rot = np.stack([_frame(n) for n in normals])
+    reference = np.array([0.0, 0.0, RADIUS])
+    rot[0] = _frame(normals[0] + np.array([0.0, 0.0, 1.5]))  # contact 0 far from its reference
+    field = adjustment_field("cfgd", 3)
+    linear, angular, weights = adjusting_twists(
+        decision, centres, rot, np.ones(3), reference, RADIUS, field, p
+    )
+    expected = field(points, normals, p.adjust_speed)
+    expected *= min(1.0, p.adjust_speed_max / np.linalg.norm(expected, axis=1).max())  # one cap
+    np.testing.assert_allclose(tangent_projection(linear, normals), expected, atol=1e-12)
+    assert weights == (RADIUS**2, p.rolling_weight * RADIUS**2, p.rolling_weight * RADIUS**2)
+    rolling = p.rolling * rolling_velocity(expected, normals, rot, RADIUS)
+    np.testing.assert_allclose(angular[1:], rolling[1:], atol=1e-12)
+    assert np.linalg.norm(angular[0]) == pytest.approx(p.rotation_speed)  # eq. (5)
+
+
+def _frame(z: np.ndarray) -> np.ndarray:
+    """A rotation whose z axis is ``z`` (normalised)."""
+    z = z / np.linalg.norm(z)
+    x = np.cross([0.0, 1.0, 0.0], z) if abs(z[1]) < 0.9 else np.cross([1.0, 0.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+def test_m_is_read_from_the_fingertip_positions() -> None:
+    assert fingertips_in({"fingertip_pos": np.zeros((3, 3))}, 2) == 3
+    assert fingertips_in({"fingertip_pos": np.zeros((5, 2, 3))}, 3) == 2  # a batch of 5
+    assert fingertips_in({"qpos": np.zeros(15)}, 2) == 2  # missing: the check names it
+    assert fingertips_in({"fingertip_pos": np.zeros(3)}, 2) == 2
