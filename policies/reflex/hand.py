@@ -20,6 +20,7 @@ from policies.reflex.adjustment import Field, adjustment_field
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_interface import grasp_observation_space
 from reflex_envs.envs.validation import ObservationCheck
+from reflex_envs.sim.robot import arm_hand_for
 from reflex_envs.sim.scene import build_controller_model
 
 DEFAULT_FINGERTIPS = 2
@@ -92,7 +93,8 @@ def fingertips_in(observation: Any, default: int) -> int:
 def default_controller(
     n_fingertips: int, horizon: float, min_distance: float, damping: float
 ) -> FingertipController:
-    """The eq. (6) controller of the shipped arm-hand with ``n_fingertips`` fingertips.
+    """The eq. (6) controller of the shipped arm-hand with ``n_fingertips`` fingertips
+    (:func:`~reflex_envs.sim.robot.arm_hand_for`: a ValueError naming the counts there are).
 
     Args:
         n_fingertips: m.
@@ -100,11 +102,11 @@ def default_controller(
         min_distance: Collision safety margin eps_Gamma [m].
         damping: Joint-velocity damping weight of the QP.
     """
-    if n_fingertips != DEFAULT_FINGERTIPS:
-        raise ValueError(
-            f"ReflexPolicy drives the shipped arm-hand with 2 fingertips; the observation's "
-            f"fingertip_pos has {n_fingertips}"
-        )
+    arm_hand = arm_hand_for(n_fingertips)
     return FingertipController(
-        build_controller_model(), horizon=horizon, min_distance=min_distance, damping=damping
+        build_controller_model(arm_hand),
+        arm_hand=arm_hand,
+        horizon=horizon,
+        min_distance=min_distance,
+        damping=damping,
     )
