@@ -5,16 +5,19 @@ from __future__ import annotations
 
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
-from policies import ReflexParams
+import reflex_envs  # noqa: F401
+from policies import ReflexParams, ReflexPolicy
 from policies.reflex.adjustment import M_CONTACT_FIELDS, TWO_CONTACT_FIELDS, adjustment_field
 from policies.reflex.fields import cfgd_velocity, pgd_velocity, tangent_projection
 from policies.reflex.grip import HoldForce
 from policies.reflex.hand import fingertips_in
 from policies.reflex.modes import Mode, ReflexModes
 from policies.reflex.policy import adjusting_twists, closing_twists, rolling_velocity
+from reflex_envs.evaluation import run_episode
 from reflex_envs.geometry import grasp_angles
 
 RADIUS = 0.01  # fingertip sphere radius [m]
@@ -162,3 +165,47 @@ def test_m_is_read_from_the_fingertip_positions() -> None:
     assert fingertips_in({"fingertip_pos": np.zeros((5, 2, 3))}, 3) == 2  # a batch of 5
     assert fingertips_in({"qpos": np.zeros(15)}, 2) == 2  # missing: the check names it
     assert fingertips_in({"fingertip_pos": np.zeros(3)}, 2) == 2
+
+
+# ---------------------------------------------------------------- the three-finger arm-hand
+@pytest.fixture(scope="module")
+def grasp3f_obs() -> dict[str, np.ndarray]:
+    env = gym.make("ReflexEnvs/Grasp3F-v0", tactile_noise="none")
+    obs, _ = env.reset(seed=0)
+    env.close()
+    return obs
+
+
+@pytest.mark.parametrize("method", ["cfgd", "pgd", "vanilla"])
+def test_every_method_lifts_an_object_of_grasp3f(method: str) -> None:
+    env = gym.make("ReflexEnvs/Grasp3F-v0")
+    policy = ReflexPolicy(method)
+    result = run_episode(env, policy, seed=2)
+    env.close()
+    info = result.final_info
+    assert info["is_success"], info
+    assert policy.controller.robot.n_fingertips == 3
+    assert [len(d.touching) for d in policy.last_decisions] == [3]
+    if method != "vanilla":  # lifted on the criterion, not on the timeout or the deadline
+        assert info["measured_grasp_angle_at_lift_deg"] < 10.0
+        assert info["time_to_lift_s"] < 2.0
+
+
+def test_one_policy_drives_both_hands_and_a_given_controller_fixes_m(grasp3f_obs) -> None:
+    two = gym.make("ReflexEnvs/Grasp-v0", tactile_noise="none")
+    obs2, _ = two.reset(seed=0)
+    two.close()
+    policy = ReflexPolicy("cfgd")
+    assert policy.predict(obs2)[0].shape == (16,)
+    action, _ = policy.predict(grasp3f_obs)  # another hand: a new episode on it
+    assert action.shape == (20,) and action.dtype == np.float32
+    assert policy.controller.robot.n_fingertips == 3
+    batch = {k: np.stack([v, v]) for k, v in grasp3f_obs.items()}
+    assert policy.predict(batch)[0].shape == (2, 20)
+    assert policy.predict(obs2)[0].shape == (16,)
+    fixed = ReflexPolicy("cfgd", controller=ReflexPolicy("cfgd").controller)
+    with pytest.raises(ValueError, match=r"qpos.*\(15,\)"):
+        fixed.predict(grasp3f_obs)
+    four = {**grasp3f_obs, "fingertip_pos": np.zeros((4, 3), np.float32)}
+    with pytest.raises(ValueError, match="no arm-hand with 4 fingertips; there are: 2, 3"):
+        policy.predict(four)
