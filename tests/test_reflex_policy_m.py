@@ -3,7 +3,9 @@ and the policy on the three-finger arm-hand (ReflexEnvs/Grasp3F-v0)."""
 
 from __future__ import annotations
 
+import copy
 import math
+import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -17,6 +19,7 @@ from policies.reflex.grip import HoldForce
 from policies.reflex.hand import fingertips_in
 from policies.reflex.modes import Mode, ReflexModes
 from policies.reflex.policy import adjusting_twists, closing_twists, rolling_velocity
+from policies.reflex.virtual_fingers import SideAngles, SideField
 from reflex_envs.evaluation import run_episode
 from reflex_envs.geometry import grasp_angles
 
@@ -209,3 +212,55 @@ def test_one_policy_drives_both_hands_and_a_given_controller_fixes_m(grasp3f_obs
     four = {**grasp3f_obs, "fingertip_pos": np.zeros((4, 3), np.float32)}
     with pytest.raises(ValueError, match="no arm-hand with 4 fingertips; there are: 2, 3"):
         policy.predict(four)
+
+
+# ---------------------------------------------------------------- virtual fingers
+OPPOSITION_3F = ((0, 2), (1,))
+
+
+def two_plus_one(offset: float = 0.0, gap: float = 0.023, width: float = 0.05):
+    """Contacts on a box: fingertips 0 and 2 side by side (``gap`` apart along z) on the face
+    x = -width/2, fingertip 1 on the face x = +width/2 at height ``offset`` [m]."""
+    points = np.array(
+        [[-width / 2, 0.0, gap / 2], [width / 2, 0.0, offset], [-width / 2, 0, -gap / 2]]
+    )
+    normals = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    return points, normals
+
+
+def test_virtual_fingers_of_one_fingertip_a_side_are_the_papers_contacts() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        points = rng.normal(size=(2, 3)) * 0.03
+        normals = rng.normal(size=(2, 3))
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        angles = SideAngles(((0,), (1,)))(points, normals)
+        np.testing.assert_allclose(angles, grasp_angles(points, normals), atol=1e-12)
+        sided = SideField(cfgd_velocity, ((0,), (1,)))(points, normals, 0.003)
+        np.testing.assert_allclose(sided, cfgd_velocity(points, normals, 0.003), atol=1e-15)
+
+
+def test_virtual_fingers_are_at_rest_where_the_thumb_faces_the_pair() -> None:
+    points, normals = two_plus_one()
+    # The m-contact criterion wants the side-by-side pair merged: about 20 deg at a 23 mm gap.
+    assert np.degrees(grasp_angles(points, normals).mean()) > 15.0
+    merge = cfgd_velocity(points, normals, 0.003)
+    assert merge[0, 2] < 0.0 < merge[2, 2]  # the m-contact CFGD pulls the pair together
+    np.testing.assert_allclose(SideAngles(OPPOSITION_3F)(points, normals), 0.0, atol=1e-12)
+    np.testing.assert_allclose(SideField(cfgd_velocity, OPPOSITION_3F)(points, normals, 1.0), 0.0)
+    points, normals = two_plus_one(offset=0.02)  # the thumb 2 cm off: it moves back, the pair
+    v = SideField(cfgd_velocity, OPPOSITION_3F)(points, normals, 0.003)  # moves as one
+    np.testing.assert_allclose(v[0], v[2], atol=1e-15)
+    assert v[1, 2] < 0.0 < v[0, 2]  # eq. (8): each side descends the other side's angle
+    np.testing.assert_allclose(v[:, 0], 0.0, atol=1e-15)  # in the faces' tangent planes
+
+
+def test_virtual_finger_policy_lifts_a_box_of_grasp3f_before_the_timeout() -> None:
+    env = gym.make("ReflexEnvs/Grasp3FBox-v0")
+    plain = run_episode(env, ReflexPolicy("cfgd"), seed=1).final_info
+    sides = ReflexPolicy("cfgd", virtual_fingers=True)
+    info = run_episode(env, copy.deepcopy(pickle.loads(pickle.dumps(sides))), seed=1).final_info
+    env.close()
+    p = ReflexParams()
+    assert info["is_success"] and info["time_to_lift_s"] < p.adjust_timeout
+    assert plain["time_to_lift_s"] > p.adjust_timeout  # stalled on the merging criterion

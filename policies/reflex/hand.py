@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from policies.reflex.adjustment import Field, adjustment_field
+from policies.reflex.virtual_fingers import Angles, SideAngles, SideField
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_interface import grasp_observation_space
 from reflex_envs.envs.validation import ObservationCheck
@@ -52,6 +53,8 @@ class PolicyHand:
     """Fingertip sphere radius r [m]."""
     field: Field | None
     """The adjustment field for m contacts (None: vanilla)."""
+    angles: Angles | None
+    """The stability angles of the lift criterion (None: phi_i to the contacts' centroid)."""
     check: ObservationCheck
     """Checks the :data:`OBSERVATION_KEYS` entries against the hand's observation space."""
 
@@ -64,15 +67,27 @@ class PolicyHand:
         return len(self.v_max)
 
     @classmethod
-    def of(cls, controller: FingertipController, method: str) -> PolicyHand:
-        """The hand of ``controller``, adjusted with ``method``'s field."""
+    def of(
+        cls, controller: FingertipController, method: str, virtual_fingers: bool = False
+    ) -> PolicyHand:
+        """The hand of ``controller``, adjusted with ``method``'s field: on each contact, or
+        with ``virtual_fingers`` on the two sides of the hand's opposition
+        (:mod:`policies.reflex.virtual_fingers`)."""
         robot = controller.robot
+        field = adjustment_field(method, len(robot.reference_local))
+        angles = None
+        if virtual_fingers:
+            opposition = robot.arm_hand.opposition
+            angles = SideAngles(opposition)
+            two = adjustment_field(method, 2)
+            field = None if two is None else SideField(two, opposition)
         return cls(
             controller=controller,
             v_max=robot.v_max,
             reference_local=robot.reference_local,
             radius=robot.fingertip_radius,
-            field=adjustment_field(method, len(robot.reference_local)),
+            field=field,
+            angles=angles,
             check=ObservationCheck(
                 grasp_observation_space(robot), OBSERVATION_KEYS, owner="ReflexPolicy"
             ),

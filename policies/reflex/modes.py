@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
@@ -71,12 +72,22 @@ class ReflexModes:
         params: Thresholds and debouncing.
         adjust: False for the vanilla controller (no grasp adjustment).
         n_fingertips: m.
+        angles: The stability angles whose mean is the measured angle, ``(points (m, 3),
+            normals (m, 3)) -> angles [rad]``; None for phi_i to the contacts' centroid
+            (:func:`~reflex_envs.geometry.grasp_angles`, eq. (7) for two fingertips).
     """
 
-    def __init__(self, params: ReflexParams, adjust: bool = True, n_fingertips: int = 2) -> None:
+    def __init__(
+        self,
+        params: ReflexParams,
+        adjust: bool = True,
+        n_fingertips: int = 2,
+        angles: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    ) -> None:
         self.params = params
         self.adjust = adjust
         self.n_fingertips = n_fingertips
+        self._angles = grasp_angles if angles is None else angles
         self.reset()
 
     def reset(self) -> None:
@@ -127,7 +138,7 @@ class ReflexModes:
             self._touched[i] = self._touched[i] or self._touching[i]
         mean_angle = lift_angle = math.nan
         if all(sensed) and all(self._touching):
-            mean_angle = float(grasp_angles(points, normals).mean())
+            mean_angle = float(self._angles(points, normals).mean())
             lift_angle = mean_angle if p.lift_window == 1 else self._windowed_angle(points, normals)
         elif not all(self._touching):
             self._window.clear()
@@ -143,7 +154,7 @@ class ReflexModes:
             return math.nan
         window_points, window_normals = zip(*self._window, strict=True)
         mean_points = np.sum(window_points, axis=0) / n
-        return float(grasp_angles(mean_points, np.sum(window_normals, axis=0)).mean())
+        return float(self._angles(mean_points, np.sum(window_normals, axis=0)).mean())
 
     def _decision(self, mean_angle: float, lift_angle: float = math.nan) -> ModeDecision:
         return ModeDecision(

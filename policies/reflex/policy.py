@@ -214,6 +214,9 @@ class ReflexPolicy:
         params: Speeds, thresholds and debouncing; None for the defaults.
         controller: The eq. (6) QP; None builds one on the shipped robot model with the params'
             horizon, safety margin and damping (a given controller keeps its own).
+        virtual_fingers: Adjust and test the lift on the two sides of the hand's opposition
+            as two virtual fingertips (:mod:`policies.reflex.virtual_fingers`) instead of on
+            each contact; the same as False on the two-finger hand.
     """
 
     def __init__(
@@ -221,19 +224,23 @@ class ReflexPolicy:
         method: str = "cfgd",
         params: ReflexParams | None = None,
         controller: FingertipController | None = None,
+        virtual_fingers: bool = False,
     ) -> None:
         check_choice("method", method, METHODS)
         if params is not None and not isinstance(params, ReflexParams):
             raise TypeError(f"params must be a ReflexParams or None, got {type(params).__name__}")
+        if not isinstance(virtual_fingers, bool):
+            raise TypeError(f"virtual_fingers must be a bool, got {virtual_fingers!r}")
         self.method = method
         self.params = params or ReflexParams()
+        self.virtual_fingers = virtual_fingers
         if controller is not None and not isinstance(controller, FingertipController):
             raise TypeError(f"controller must be a FingertipController or None, got {controller!r}")
         self._hands: dict[int, PolicyHand] = {}
         self._fixed = controller is not None
         self._m = DEFAULT_FINGERTIPS
         if controller is not None:
-            hand = PolicyHand.of(controller, method)
+            hand = PolicyHand.of(controller, method, virtual_fingers)
             self._m = hand.n_fingertips
             self._hands[self._m] = hand
         self._modes: list[ReflexModes] = []
@@ -254,7 +261,8 @@ class ReflexPolicy:
         if hand is None:
             p = self.params
             controller = default_controller(n_fingertips, p.horizon, p.min_distance, p.damping)
-            hand = self._hands[n_fingertips] = PolicyHand.of(controller, self.method)
+            hand = PolicyHand.of(controller, self.method, self.virtual_fingers)
+            self._hands[n_fingertips] = hand
         return hand
 
     def reset(self) -> None:
@@ -294,11 +302,11 @@ class ReflexPolicy:
         adjust = hand.field is not None
         for k in range(n):
             if k == len(self._modes):
-                self._modes.append(ReflexModes(self.params, adjust, m))
+                self._modes.append(ReflexModes(self.params, adjust, m, hand.angles))
                 self._grips.append(HoldForce(self.params, m))
                 self.last_decisions.append(None)
             elif self._modes[k].n_fingertips != m:  # another hand: a new episode
-                self._modes[k] = ReflexModes(self.params, adjust, m)
+                self._modes[k] = ReflexModes(self.params, adjust, m, hand.angles)
                 self._grips[k] = HoldForce(self.params, m)
         if episode_start is not None:
             for k, start in enumerate(np.asarray(episode_start, dtype=bool).reshape(-1)):

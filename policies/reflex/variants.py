@@ -54,3 +54,14 @@ def pgd_grip_window() -> ReflexPolicy:
 def pgd_no_deadline() -> ReflexPolicy:
     """The default PGD without the lift deadline (``lift_deadline = inf``: the paper's rules)."""
     return ReflexPolicy("pgd", ReflexParams(lift_deadline=math.inf))
+
+
+def cfgd_virtual_fingers() -> ReflexPolicy:
+    """CFGD on the two sides of the hand's opposition as virtual fingertips (the lift criterion
+    on their angles too; :mod:`policies.reflex.virtual_fingers`); CFGD itself on two fingers."""
+    return ReflexPolicy("cfgd", virtual_fingers=True)
+
+
+def pgd_virtual_fingers() -> ReflexPolicy:
+    """PGD on the virtual fingertips (:func:`cfgd_virtual_fingers`'s grouping)."""
+    return ReflexPolicy("pgd", virtual_fingers=True)
