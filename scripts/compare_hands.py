@@ -6,8 +6,9 @@ policy, pairs the episodes of env A with those of env B that share a seed (the s
 pose and pre-grasp draw where both envs draw them alike). Prints a Markdown table: per policy
 and env the episodes, lift success and success after the disturbance, each with its exact
 95 % interval; then per policy the paired episodes, how many only A or only B survived, and the
-exact two-sided McNemar p-value (a binomial test on those discordant pairs). ``--out`` draws the
-rates with their intervals as bars, one group per policy.
+exact two-sided McNemar p-value (a binomial test on those discordant pairs); ``--versus POLICY``
+pairs every policy with POLICY on each env the same way. ``--out`` draws the rates with their
+intervals as bars, one group per policy.
 
     python scripts/compare_hands.py docs/data/benchmark_grasp3f_slippery.json \\
         docs/data/benchmark_slippery.json --a ReflexEnvs/GraspSlippery-v0 \\
@@ -55,6 +56,24 @@ def by_seed(episodes: list[dict], policy: str, env: str) -> dict[int, dict]:
     return {e["seed"]: e for e in episodes if e["policy"] == policy and e["env"] == env}
 
 
+def paired_row(label: str, a: dict[int, dict], b: dict[int, dict]) -> str | None:
+    """``| label | pairs | both | only A | only B | neither | p |`` on the seeds both have
+    (None without any), p the exact two-sided McNemar p-value."""
+    seeds = sorted(set(a) & set(b))
+    if not seeds:
+        return None
+    x = np.array([survived(a[s]) for s in seeds])
+    y = np.array([survived(b[s]) for s in seeds])
+    only_a, only_b = int((x & ~y).sum()), int((~x & y).sum())
+    p = binomtest(only_a, only_a + only_b).pvalue if only_a + only_b else 1.0
+    return (f"| {label} | {len(seeds)} | {int((x & y).sum())} | {only_a} | {only_b} "
+            f"| {int((~x & ~y).sum())} | {p:.3g} |")  # fmt: skip
+
+
+PAIRED_HEADER = ("| {what} | paired seeds | both survived | only A | only B | neither "
+                 "| McNemar p (exact) |\n|---|---|---|---|---|---|---|")  # fmt: skip
+
+
 def _percent(rate: float, low: float, high: float) -> str:
     return f"{100 * rate:.0f} % ({100 * low:.1f}-{100 * high:.1f})"
 
@@ -63,8 +82,7 @@ def table(episodes: list[dict], envs: tuple[str, str]) -> tuple[str, dict]:
     """Markdown tables and, per (policy, env), (lift, after) as (rate, low, high)."""
     rows = ["| policy | env | episodes | lift success (95 % interval) "
             "| after the disturbance (95 % interval) |", "|---|---|---|---|---|"]  # fmt: skip
-    paired = ["| policy | paired seeds | both survived | only A | only B | neither "
-              "| McNemar p (exact) |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    paired = [PAIRED_HEADER.format(what="policy")]
     rates: dict[tuple[str, str], tuple] = {}
     for policy in policies_of(episodes):
         runs = {env: by_seed(episodes, policy, env) for env in envs}
@@ -76,18 +94,24 @@ def table(episodes: list[dict], envs: tuple[str, str]) -> tuple[str, dict]:
             after = rate_ci(sum(survived(e) for e in run.values()), n)
             rates[policy, env] = (lift, after)
             rows.append(f"| {policy} | {env} | {n} | {_percent(*lift)} | {_percent(*after)} |")
-        seeds = sorted(set(runs[envs[0]]) & set(runs[envs[1]]))
-        if not seeds:
-            continue
-        a = np.array([survived(runs[envs[0]][s]) for s in seeds])
-        b = np.array([survived(runs[envs[1]][s]) for s in seeds])
-        only_a, only_b = int((a & ~b).sum()), int((~a & b).sum())
-        p = binomtest(only_a, only_a + only_b).pvalue if only_a + only_b else 1.0
-        paired.append(f"| {policy} | {len(seeds)} | {int((a & b).sum())} | {only_a} | {only_b} "
-                      f"| {int((~a & ~b).sum())} | {p:.3g} |")  # fmt: skip
+        row = paired_row(policy, runs[envs[0]], runs[envs[1]])
+        if row is not None:
+            paired.append(row)
     return "\n".join(rows) + "\n\nA = " + envs[0] + ", B = " + envs[1] + "\n\n" + (
         "\n".join(paired)
     ), rates
+
+
+def versus_table(episodes: list[dict], envs: tuple[str, str], baseline: str) -> str:
+    """Per env, each policy (A) against ``baseline`` (B) on the seeds both ran."""
+    rows = [PAIRED_HEADER.format(what="env: policy (A) vs " + baseline + " (B)")]
+    for env in dict.fromkeys(envs):
+        base = by_seed(episodes, baseline, env)
+        for policy in policies_of(episodes):
+            if policy != baseline:
+                row = paired_row(f"{env}: {policy}", by_seed(episodes, policy, env), base)
+                rows += [row] if row is not None else []
+    return "\n".join(rows)
 
 
 def plot(rates: dict, envs: tuple[str, str], labels: tuple[str, str], path: Path, title: str):
@@ -126,6 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--b", required=True, help="env id of hand B")
     parser.add_argument("--labels", default="two fingers,three fingers",
                         help="legend names of A and B, comma-separated")  # fmt: skip
+    parser.add_argument("--versus", metavar="POLICY",
+                        help="also pair each policy with POLICY on every env's seeds")  # fmt: skip
     parser.add_argument("--out", type=Path, help="PNG to write (optional)")
     parser.add_argument("--title", default="", help="figure title (e.g. the regime)")
     args = parser.parse_args(argv)
@@ -136,6 +162,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"no episodes of {missing} in {[str(p) for p in args.json]}")
     text, rates = table(episodes, envs)
     print(text)
+    if args.versus:
+        print("\n" + versus_table(episodes, envs, args.versus))
     if args.out:
         labels = tuple(args.labels.split(","))
         if len(labels) != 2:

@@ -30,7 +30,8 @@ def test_compare_hands_pairs_seeds_and_counts_discordant_pairs(tmp_path: Path) -
     path = tmp_path / "runs.json"
     path.write_text(json.dumps({"episodes": episodes}))
     done = subprocess.run(
-        [sys.executable, "scripts/compare_hands.py", str(path), "--a", a, "--b", b],
+        [sys.executable, "scripts/compare_hands.py", str(path), "--a", a, "--b", b,
+         "--versus", "vanilla"],
         cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
@@ -40,6 +41,7 @@ def test_compare_hands_pairs_seeds_and_counts_discordant_pairs(tmp_path: Path) -
     assert f"| vanilla | {a} | 10 | 50 % (18.7-81.3) | 50 % (18.7-81.3) |" in lines
     assert "| cfgd | 10 | 2 | 8 | 0 | 0 | 0.00781 |" in lines  # 2 * 0.5 ** 8
     assert not any(line.startswith("| vanilla | 10 |") for line in lines)  # no B episodes
+    assert f"| {a}: cfgd | 10 | 5 | 5 | 0 | 0 | 0.0625 |" in lines  # cfgd vs vanilla on A
     missing = subprocess.run(
         [sys.executable, "scripts/compare_hands.py", str(path), "--a", a, "--b", "X-v0"],
         cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
