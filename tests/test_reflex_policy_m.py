@@ -171,12 +171,10 @@ def test_m_is_read_from_the_fingertip_positions() -> None:
 
 
 # ---------------------------------------------------------------- the three-finger arm-hand
-@pytest.fixture(scope="module")
-def grasp3f_obs() -> dict[str, np.ndarray]:
-    env = gym.make("ReflexEnvs/Grasp3F-v0", tactile_noise="none")
-    obs, _ = env.reset(seed=0)
-    env.close()
-    return obs
+def pregrasp(env_id: str) -> dict[str, np.ndarray]:
+    """The first observation (no contact yet) of ``env_id`` at seed 0."""
+    with gym.make(env_id, tactile_noise="none") as env:
+        return env.reset(seed=0)[0]
 
 
 @pytest.mark.parametrize("method", ["cfgd", "pgd", "vanilla"])
@@ -194,10 +192,8 @@ def test_every_method_lifts_an_object_of_grasp3f(method: str) -> None:
         assert info["time_to_lift_s"] < 2.0
 
 
-def test_one_policy_drives_both_hands_and_a_given_controller_fixes_m(grasp3f_obs) -> None:
-    two = gym.make("ReflexEnvs/Grasp-v0", tactile_noise="none")
-    obs2, _ = two.reset(seed=0)
-    two.close()
+def test_one_policy_drives_both_hands_and_a_given_controller_fixes_m() -> None:
+    obs2, grasp3f_obs = pregrasp("ReflexEnvs/Grasp-v0"), pregrasp("ReflexEnvs/Grasp3F-v0")
     policy = ReflexPolicy("cfgd")
     assert policy.predict(obs2)[0].shape == (16,)
     action, _ = policy.predict(grasp3f_obs)  # another hand: a new episode on it
