@@ -208,6 +208,12 @@ class ReflexPolicy:
     Grasp envs. It keeps each env's mode and retained contacts between calls: call
     :meth:`reset`, or pass ``episode_start``, when a new episode begins.
 
+    The number of fingertips m comes from the observation (``fingertip_pos`` of shape (m, 3)):
+    the controller of the shipped arm-hand with m fingertips is built on first use
+    (:func:`~policies.reflex.hand.default_controller`), and closing, the modes, the hold, the
+    adjustment field (:func:`~policies.reflex.adjustment.adjustment_field`) and the QP act on
+    all m. A given ``controller`` fixes m to its hand's.
+
     Args:
         method: ``"cfgd"`` (eq. 8), ``"pgd"`` (eq. 4) or ``"vanilla"`` (closing only; the lift is
             requested as soon as every fingertip touches).
@@ -278,7 +284,9 @@ class ReflexPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Action (16,) float32 for one observation, or (n, 16) for a batch (leading axis).
+        """Action float32 for one observation, or a batch of them (leading axis): (16,) for the
+        two-finger hand, (20,) for the three-finger one (m from ``fingertip_pos``, see the
+        class docstring).
 
         ``episode_start`` (bool, one per env) resets that env's mode first; ``state`` is passed
         through unchanged (the policy keeps its own); ``deterministic`` has no effect.
