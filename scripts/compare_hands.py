@@ -35,6 +35,11 @@ def survived(episode: dict) -> bool:
     return bool(episode["is_success"] if after is None else after)
 
 
+def short(policy: str) -> str:
+    """A policy spec without its module (``pkg.mod:attr`` -> ``attr``)."""
+    return policy.rsplit(":", 1)[-1]
+
+
 def rate_ci(successes: int, trials: int) -> tuple[float, float, float]:
     """Rate and exact (Clopper-Pearson) 95 % interval."""
     ci = binomtest(successes, trials).proportion_ci(confidence_level=0.95, method="exact")
@@ -93,8 +98,9 @@ def table(episodes: list[dict], envs: tuple[str, str]) -> tuple[str, dict]:
             lift = rate_ci(sum(bool(e["is_success"]) for e in run.values()), n)
             after = rate_ci(sum(survived(e) for e in run.values()), n)
             rates[policy, env] = (lift, after)
-            rows.append(f"| {policy} | {env} | {n} | {_percent(*lift)} | {_percent(*after)} |")
-        row = paired_row(policy, runs[envs[0]], runs[envs[1]])
+            rows.append(f"| {short(policy)} | {env} | {n} | {_percent(*lift)} "
+                        f"| {_percent(*after)} |")  # fmt: skip
+        row = paired_row(short(policy), runs[envs[0]], runs[envs[1]])
         if row is not None:
             paired.append(row)
     return "\n".join(rows) + "\n\nA = " + envs[0] + ", B = " + envs[1] + "\n\n" + (
@@ -109,7 +115,7 @@ def versus_table(episodes: list[dict], envs: tuple[str, str], baseline: str) -> 
         base = by_seed(episodes, baseline, env)
         for policy in policies_of(episodes):
             if policy != baseline:
-                row = paired_row(f"{env}: {policy}", by_seed(episodes, policy, env), base)
+                row = paired_row(f"{env}: {short(policy)}", by_seed(episodes, policy, env), base)
                 rows += [row] if row is not None else []
     return "\n".join(rows)
 
@@ -131,7 +137,8 @@ def plot(rates: dict, envs: tuple[str, str], labels: tuple[str, str], path: Path
             ax.bar(x, 100 * y, width, label=label, color=f"C{k}", alpha=0.8)
             ax.errorbar(x, 100 * y, yerr=100 * np.stack([y - low, high - y]), fmt="none",
                         ecolor="k", capsize=3)  # fmt: skip
-        ax.set_xticks(np.arange(len(policies)), policies)
+        ax.set_xticks(np.arange(len(policies)), [short(p) for p in policies], rotation=20,
+                      fontsize=8)  # fmt: skip
         ax.set_title(f"success: {measure}", fontsize=9)
         ax.set_ylim(0, 105)
         ax.grid(axis="y", alpha=0.3)
