@@ -7,7 +7,8 @@ pose and pre-grasp draw where both envs draw them alike). Prints a Markdown tabl
 and env the episodes, lift success and success after the disturbance, each with its exact
 95 % interval; then per policy the paired episodes, how many only A or only B survived, and the
 exact two-sided McNemar p-value (a binomial test on those discordant pairs); ``--versus POLICY``
-pairs every policy with POLICY on each env the same way. ``--out`` draws the rates with their
+pairs every policy with POLICY on each env the same way; ``--seeds FIRST:LAST`` keeps only
+those seeds (e.g. the seeds both runs share). ``--out`` draws the rates with their
 intervals as bars, one group per policy.
 
     python scripts/compare_hands.py docs/data/benchmark_grasp3f_slippery.json \\
@@ -159,10 +160,17 @@ def main(argv: list[str] | None = None) -> int:
                         help="legend names of A and B, comma-separated")  # fmt: skip
     parser.add_argument("--versus", metavar="POLICY",
                         help="also pair each policy with POLICY on every env's seeds")  # fmt: skip
+    parser.add_argument("--seeds", metavar="FIRST:LAST",
+                        help="keep only episodes with FIRST <= seed <= LAST")  # fmt: skip
     parser.add_argument("--out", type=Path, help="PNG to write (optional)")
     parser.add_argument("--title", default="", help="figure title (e.g. the regime)")
     args = parser.parse_args(argv)
     episodes = load_episodes(args.json)
+    if args.seeds:
+        first, _, last = args.seeds.partition(":")
+        if not (first.isdigit() and last.isdigit()):
+            parser.error(f"--seeds takes FIRST:LAST (two integers), got {args.seeds!r}")
+        episodes = [e for e in episodes if int(first) <= e["seed"] <= int(last)]
     envs = (args.a, args.b)
     missing = [env for env in envs if not any(e["env"] == env for e in episodes)]
     if missing:

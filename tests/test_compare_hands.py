@@ -42,6 +42,12 @@ def test_compare_hands_pairs_seeds_and_counts_discordant_pairs(tmp_path: Path) -
     assert "| cfgd | 10 | 2 | 8 | 0 | 0 | 0.00781 |" in lines  # 2 * 0.5 ** 8
     assert not any(line.startswith("| vanilla | 10 |") for line in lines)  # no B episodes
     assert f"| {a}: cfgd | 10 | 5 | 5 | 0 | 0 | 0.0625 |" in lines  # cfgd vs vanilla on A
+    first = subprocess.run(
+        [sys.executable, "scripts/compare_hands.py", str(path), "--a", a, "--b", b,
+         "--seeds", "0:4"],
+        cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert f"| cfgd | {b} | 5 | 100 % (47.8-100.0) | 40 % (5.3-85.3) |" in first.stdout
     missing = subprocess.run(
         [sys.executable, "scripts/compare_hands.py", str(path), "--a", a, "--b", "X-v0"],
         cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
