@@ -142,6 +142,21 @@ def _sb3_class(algo: str) -> Any:
     return getattr(sb3, algo.upper())
 
 
+BC_ALGO = "bc"
+"""The ``algo`` of a behaviour-cloning model: its zip is an SB3 policy (``policy.save``), not
+an algorithm, of the class ``MultiInputActorCriticPolicy`` (:mod:`reflex_envs.training.bc`)."""
+
+
+def _load_model(algo: str, path: Path) -> Any:
+    """The SB3 algorithm (or, for :data:`BC_ALGO`, the bare policy) saved at ``path``."""
+    if algo != BC_ALGO:
+        return _sb3_class(algo).load(path, device="cpu")
+    _sb3_class("ppo")  # MissingExtraError without stable-baselines3
+    from stable_baselines3.common.policies import MultiInputActorCriticPolicy
+
+    return MultiInputActorCriticPolicy.load(path, device="cpu")
+
+
 def save(model: Any, path: str | Path, run: Mapping[str, Any]) -> Path:
     """Write ``model`` to ``path`` (``.zip``) and ``run`` (JSON-able; must hold ``algo``,
     ``env_id``, ``env_kwargs``, ``wrappers``, ``normalizer``) next to it as ``.json``."""
@@ -162,7 +177,7 @@ def load_file(path: str | Path) -> LearnedPolicy:
     if not path.is_file() or not meta_path.is_file():
         raise FileNotFoundError(f"a learned policy needs {path} and {meta_path}")
     run = json.loads(meta_path.read_text())
-    model = _sb3_class(run["algo"]).load(path, device="cpu")
+    model = _load_model(run["algo"], path)
     specs = [WrapperSpec(w["name"], w.get("kwargs", {})) for w in run["wrappers"]]
     norm = run["normalizer"]
     return LearnedPolicy(

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from itertools import islice
 from multiprocessing import get_context
@@ -32,14 +32,20 @@ MAX_RETRIES = 3
 """Ray retries of a cell whose worker process dies (errors raised by an episode are not)."""
 
 Cell = Sequence[EpisodeJob]
-Finished = tuple[int, list[EpisodeRecord]]
-"""A finished cell: its index and its records, in its jobs' order."""
+Finished = tuple[int, list[Any]]
+"""A finished cell: its index and its task's results (records), in its jobs' order."""
 
 
 class Backend(Protocol):
-    """Runs cells with at most ``workers`` at a time, yielding each as it finishes."""
+    """Runs cells with at most ``workers`` at a time, yielding each as it finishes.
 
-    def run(self, cells: Sequence[Cell], workers: int) -> Iterator[Finished]: ...
+    ``task`` maps a cell to its results (default :func:`run_cell`, the records); another task
+    (a dataset's recorder, say) must be a picklable module-level function.
+    """
+
+    def run(
+        self, cells: Sequence[Cell], workers: int, task: CellTask | None = None
+    ) -> Iterator[Finished]: ...
 
 
 def make_cells(jobs: Sequence[EpisodeJob], cell_episodes: int = CELL_EPISODES) -> list[list[int]]:
@@ -61,6 +67,10 @@ def make_cells(jobs: Sequence[EpisodeJob], cell_episodes: int = CELL_EPISODES) -
 def run_cell(jobs: Cell) -> list[EpisodeRecord]:
     """The records of one cell's episodes, each in a fresh env with a fresh policy."""
     return [run_job(job) for job in jobs]
+
+
+CellTask = Callable[[Cell], list[Any]]
+"""What a backend runs on each cell: :func:`run_cell` unless told otherwise."""
 
 
 def available_cpus() -> int:
@@ -89,15 +99,18 @@ def cap_workers(workers: int, cpus: int, where: str) -> int:
 class LocalBackend:
     """Cells in this process (one worker) or in a pool of spawned processes."""
 
-    def run(self, cells: Sequence[Cell], workers: int) -> Iterator[Finished]:
+    def run(
+        self, cells: Sequence[Cell], workers: int, task: CellTask | None = None
+    ) -> Iterator[Finished]:
+        task = task or run_cell
         workers = min(cap_workers(workers, available_cpus(), "this machine"), len(cells))
         if workers <= 1:
             for i, cell in enumerate(cells):
-                yield i, run_cell(cell)
+                yield i, task(cell)
             return
         context = get_context("spawn")  # no fork of a process holding MuJoCo/BLAS threads
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
-        pending = {pool.submit(run_cell, cell): i for i, cell in enumerate(cells)}
+        pending = {pool.submit(task, cell): i for i, cell in enumerate(cells)}
         try:
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -137,7 +150,9 @@ class RayBackend:
             os.environ.setdefault(RAY_SINGLE_MACHINE, "0")
         self._ray = import_ray()
 
-    def run(self, cells: Sequence[Cell], workers: int) -> Iterator[Finished]:
+    def run(
+        self, cells: Sequence[Cell], workers: int, task: CellTask | None = None
+    ) -> Iterator[Finished]:
         ray = self._ray
         started = not ray.is_initialized()
         if started:
@@ -146,8 +161,8 @@ class RayBackend:
         try:
             cpus = int(ray.cluster_resources().get("CPU", 1))
             workers = cap_workers(workers, cpus, "the Ray cluster")
-            task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(run_cell)
-            yield from _run_tasks(ray, task, cells, workers)
+            remote = ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(task or run_cell)
+            yield from _run_tasks(ray, remote, cells, workers)
         finally:
             if started:
                 ray.shutdown()

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -148,9 +148,17 @@ def make_policy(source: PolicySource) -> Policy:
     return resolve_policy(source) if isinstance(source, str) else copy.deepcopy(source)
 
 
-def run_job(job: EpisodeJob) -> EpisodeRecord:
-    """Run one benchmark episode in a fresh env with a fresh policy."""
+def run_job(
+    job: EpisodeJob, wrap_env: Callable[[gym.Env], gym.Env] | None = None
+) -> EpisodeRecord:
+    """Run one benchmark episode in a fresh env with a fresh policy.
+
+    ``wrap_env``, if given, wraps the fresh env before the episode (a recorder of its steps,
+    say); it must leave observations, actions and rewards as they are.
+    """
     env = gym.make(job.env, **job.env_kwargs)
+    if wrap_env is not None:
+        env = wrap_env(env)
     collector = _Collector(job.trace)
     try:
         result = run_episode(env, make_policy(job.source), seed=job.seed, on_step=collector)

@@ -1,4 +1,5 @@
-"""Command-line forms of the Grasp regime kwargs: ``0.4``, ``0.3:0.6``, ``friction=0.3,0.5``."""
+"""Command-line forms of the Grasp regime kwargs: ``0.4``, ``0.3:0.6``, ``friction=0.3,0.5``,
+and the regime flags every job that builds Grasp envs shares (:func:`add_regime_arguments`)."""
 
 from __future__ import annotations
 
@@ -45,3 +46,37 @@ def parse_sweep(text: str) -> tuple[str, tuple[Any, ...]]:
     if axis not in RANGE_AXES and any(isinstance(v, tuple) for v in parsed):
         raise argparse.ArgumentTypeError(f"{axis} takes numbers only, got {text!r}")
     return axis, parsed
+
+
+REGIME_FLAGS = ("friction", "mass_scale", "tactile_noise_scale", "disturbance")
+"""The env kwargs of :func:`add_regime_arguments`' flags that default to the env id's own."""
+
+
+def add_regime_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--tactile-noise``, ``--pregrasp-error`` and the regime flags ``--friction``,
+    ``--mass-scale``, ``--tactile-noise-scale``, ``--disturbance`` (see :func:`regime_kwargs`)."""
+    from reflex_envs.sensors import PRESETS
+
+    parser.add_argument(
+        "--tactile-noise", default="paper", choices=sorted(PRESETS), help="sensor noise preset"
+    )
+    parser.add_argument("--pregrasp-error", type=float, default=1.0, help="0: perfect pre-grasp")
+    parser.add_argument("--friction", type=parse_regime_value,
+                        help="fingertip-object sliding friction: a number or LOW:HIGH "
+                             "(default: the env id's, 1.0 for most)")  # fmt: skip
+    parser.add_argument("--mass-scale", type=parse_regime_value,
+                        help="object mass (and inertia) factor: a number or LOW:HIGH")
+    parser.add_argument("--tactile-noise-scale", type=float,
+                        help="factor on the noise preset's magnitudes (0: ideal sensor)")
+    parser.add_argument("--disturbance", choices=("none", "shake", "wrench"),
+                        help="after the lift test's hold")
+
+
+def regime_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``gym.make`` kwargs of :func:`add_regime_arguments`' flags: the noise preset and the
+    pre-grasp error always, the regime flags only where set (else each env id keeps its own)."""
+    kwargs: dict[str, Any] = {
+        "tactile_noise": args.tactile_noise, "pregrasp_error": args.pregrasp_error
+    }  # fmt: skip
+    kwargs.update({k: getattr(args, k) for k in REGIME_FLAGS if getattr(args, k) is not None})
+    return kwargs

@@ -73,12 +73,16 @@ from reflex_envs.benchmarking import (
     valid_specs,
 )
 from reflex_envs.benchmarking.backends import BACKENDS, make_backend
-from reflex_envs.benchmarking.regime_args import SWEEP_AXES, parse_regime_value, parse_sweep
+from reflex_envs.benchmarking.regime_args import (
+    SWEEP_AXES,
+    add_regime_arguments,
+    parse_sweep,
+    regime_kwargs,
+)
 from reflex_envs.cli import check_env_ids, check_extra, check_output, docstring_parser
 from reflex_envs.extras import MissingExtraError
 from reflex_envs.registration import grasp_env_ids
 from reflex_envs.rendering import RenderingUnavailableError, check_offscreen_rendering
-from reflex_envs.sensors import PRESETS
 
 DEFAULT_POLICIES = "vanilla,pgd,cfgd"
 DEFAULT_ENVS = "ReflexEnvs/Grasp-v0"
@@ -115,19 +119,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="results file (JSON lines) to continue: its cells are skipped, new ones appended; "
         "unset: JSON.jsonl beside --json, written afresh",
     )  # fmt: skip
-    parser.add_argument(
-        "--tactile-noise", default="paper", choices=sorted(PRESETS), help="sensor noise preset"
-    )
-    parser.add_argument("--pregrasp-error", type=float, default=1.0, help="0: perfect pre-grasp")
-    parser.add_argument("--friction", type=parse_regime_value,
-                        help="fingertip-object sliding friction: a number or LOW:HIGH "
-                             "(default: the env id's, 1.0 for most)")
-    parser.add_argument("--mass-scale", type=parse_regime_value,
-                        help="object mass (and inertia) factor: a number or LOW:HIGH")
-    parser.add_argument("--tactile-noise-scale", type=float,
-                        help="factor on the noise preset's magnitudes (0: ideal sensor)")
-    parser.add_argument("--disturbance", choices=("none", "shake", "wrench"),
-                        help="after the lift test's hold")
+    add_regime_arguments(parser)
     parser.add_argument("--sweep", type=parse_sweep, metavar="AXIS=V1,V2,...",
                         help=f"one run per value of AXIS ({', '.join(SWEEP_AXES)})")
     parser.add_argument("--trace-episodes", type=int, default=3, help="episodes in Fig. 12")
@@ -191,10 +183,7 @@ def write_plots(records: list[EpisodeRecord], args: argparse.Namespace, env_kwar
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    env_kwargs = {"tactile_noise": args.tactile_noise, "pregrasp_error": args.pregrasp_error}
-    regime = {"friction": args.friction, "mass_scale": args.mass_scale,
-              "tactile_noise_scale": args.tactile_noise_scale, "disturbance": args.disturbance}
-    env_kwargs.update({k: v for k, v in regime.items() if v is not None})  # else the id's own
+    env_kwargs = regime_kwargs(args)  # regime flags unset: the id's own
     try:
         if args.sweep:
             axis, values = args.sweep

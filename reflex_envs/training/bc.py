@@ -1,0 +1,125 @@
+"""Behaviour cloning: a Stable-Baselines3 policy fitted to expert actions by supervised loss.
+
+The policy is SB3's own ``MultiInputActorCriticPolicy`` (a ``CombinedExtractor`` over the raw
+``Dict`` observation, an MLP, a Gaussian head) on the raw Grasp action space: the 15 joint
+velocity fractions and the lift request the expert sent. Its mean action, the one
+``predict(deterministic=True)`` returns, is fitted to the expert's by weighted mean squared
+error: the lift request (+1 on one step per episode, -1 on the others) is weighted by
+``lift_weight`` on its positive steps so that the rare request is learned at all. Observations
+are normalised by frozen dataset statistics (:class:`~reflex_envs.learned.ObservationNormalizer`),
+so the model file pair loads as any trained model (:func:`reflex_envs.learned.load_file`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.policies import MultiInputActorCriticPolicy
+
+from reflex_envs.envs.grasp_interface import LIFT_INDEX
+from reflex_envs.learned import LearnedPolicy, ObservationNormalizer
+from reflex_envs.training.bc_data import Demonstrations
+
+POLICY_CLASS = "MultiInputActorCriticPolicy"
+"""The SB3 policy class of a behaviour-cloning model (its file pair's ``policy_class``)."""
+
+
+@dataclass(frozen=True)
+class BCConfig:
+    """Hyperparameters of one fit."""
+
+    net_arch: tuple[int, ...] = (256, 256)
+    epochs: int = 30
+    batch_size: int = 512
+    learning_rate: float = 1e-3
+    lift_weight: float = 20.0
+    """Loss weight of the lift entry on steps whose expert action requests the lift."""
+    validation_fraction: float = 0.1
+    """Share of the steps held out to report the validation loss (0: none)."""
+    seed: int = 0
+
+
+@dataclass
+class FitReport:
+    """What a fit did: steps, epochs, wall time and the loss per epoch."""
+
+    train_steps: int
+    validation_steps: int
+    epochs: int
+    wall_time_s: float
+    train_loss: list[float] = field(default_factory=list)
+    validation_loss: list[float] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "train_steps": self.train_steps, "validation_steps": self.validation_steps,
+            "epochs": self.epochs, "wall_time_s": round(self.wall_time_s, 1),
+            "train_loss": [round(x, 6) for x in self.train_loss],
+            "validation_loss": [round(x, 6) for x in self.validation_loss],
+        }  # fmt: skip
+
+
+def make_policy(observation_space: spaces.Dict, action_space: spaces.Box,
+                config: BCConfig) -> MultiInputActorCriticPolicy:  # fmt: skip
+    """A fresh SB3 policy for the spaces (Adam at ``config.learning_rate``)."""
+    torch.manual_seed(config.seed)
+    return MultiInputActorCriticPolicy(
+        observation_space, action_space, lambda _: config.learning_rate,
+        net_arch={"pi": list(config.net_arch), "vf": []},
+    )  # fmt: skip
+
+
+def _tensors(demos: Demonstrations, normalizer: ObservationNormalizer) -> tuple[dict, torch.Tensor]:
+    obs = normalizer(demos.observations)
+    return {k: torch.as_tensor(v) for k, v in obs.items()}, torch.as_tensor(demos.actions)
+
+
+def _loss(policy: MultiInputActorCriticPolicy, obs: dict, actions: torch.Tensor,
+          lift_weight: float) -> torch.Tensor:  # fmt: skip
+    mean = policy.get_distribution(obs).distribution.mean
+    weights = torch.ones_like(actions)
+    weights[:, LIFT_INDEX] = torch.where(actions[:, LIFT_INDEX] > 0, lift_weight, 1.0)
+    return (weights * (mean - actions) ** 2).sum(dim=1).mean()
+
+
+def fit(policy: MultiInputActorCriticPolicy, demos: Demonstrations,
+        normalizer: ObservationNormalizer, config: BCConfig) -> FitReport:  # fmt: skip
+    """Fit ``policy``'s mean action to ``demos`` for ``config.epochs`` epochs (in place)."""
+    rng = np.random.default_rng(config.seed)
+    order = rng.permutation(len(demos))
+    n_val = int(round(config.validation_fraction * len(demos)))
+    train_obs, train_act = _tensors(demos.take(order[n_val:]), normalizer)
+    val_obs, val_act = _tensors(demos.take(order[:n_val]), normalizer)
+    report = FitReport(len(demos) - n_val, n_val, config.epochs, 0.0)
+    start = time.perf_counter()
+    policy.set_training_mode(True)
+    n = len(train_act)
+    for _ in range(config.epochs):
+        total = 0.0
+        for batch in np.array_split(rng.permutation(n), max(1, n // config.batch_size)):
+            idx = torch.as_tensor(batch)
+            loss = _loss(policy, {k: v[idx] for k, v in train_obs.items()}, train_act[idx],
+                         config.lift_weight)  # fmt: skip
+            policy.optimizer.zero_grad()
+            loss.backward()
+            policy.optimizer.step()
+            total += float(loss) * len(batch)
+        report.train_loss.append(total / n)
+        if n_val:
+            with torch.no_grad():
+                report.validation_loss.append(
+                    float(_loss(policy, val_obs, val_act, config.lift_weight)))  # fmt: skip
+    policy.set_training_mode(False)
+    report.wall_time_s = time.perf_counter() - start
+    return report
+
+
+def as_learned_policy(policy: MultiInputActorCriticPolicy, normalizer: ObservationNormalizer,
+                      info: dict[str, Any] | None = None) -> LearnedPolicy:  # fmt: skip
+    """The fitted policy as a raw-env policy (normalisation first; raw action, no maps)."""
+    return LearnedPolicy(policy, [], normalizer, info)

@@ -1,0 +1,122 @@
+"""DAgger-style relabelling: the learner drives, the expert labels what the learner visits.
+
+Each episode runs the learner (a policy spec, e.g. the ``PATH.zip`` of the model being trained)
+on a fresh env; the expert (``cfgd``) runs in shadow: it sees every observation of the episode,
+in order, so its mode machine (closing, adjusting, lift) follows the learner's episode, and its
+action on each observation is that observation's label. Labels stop at the learner's lift
+request (after it the env runs the scripted lift test). Episodes run as cells on the
+benchmark's backends, so the labels do not depend on the worker count.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from contextlib import closing
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from reflex_envs.benchmarking.backends import CELL_EPISODES, make_backend
+from reflex_envs.benchmarking.episodes import make_policy
+from reflex_envs.envs.grasp_interface import LIFT_INDEX
+from reflex_envs.training.bc_data import Demonstrations, from_episodes
+
+
+@dataclass(frozen=True)
+class RelabelJob:
+    """One relabelled episode: ``learner`` acts, ``expert`` labels (policy specs)."""
+
+    learner: str
+    expert: str
+    env: str
+    env_kwargs: dict[str, Any]
+    seed: int
+
+
+@dataclass(frozen=True)
+class RelabelledEpisode:
+    """The learner's observations up to its lift request, the expert's action on each, and how
+    the learner's episode ended."""
+
+    seed: int
+    observations: dict[str, np.ndarray]
+    """Key -> (n + 1, *shape): n labelled observations and the next one (unlabelled)."""
+    expert_actions: np.ndarray
+    is_success: bool
+    lifted: bool
+    angle_at_lift_deg: float
+
+
+def relabel_episode(job: RelabelJob) -> RelabelledEpisode:
+    """Run ``job.learner`` with ``job.expert`` in shadow (see the module docstring)."""
+    env = gym.make(job.env, **job.env_kwargs)
+    learner, expert = make_policy(job.learner), make_policy(job.expert)
+    for policy in (learner, expert):
+        if hasattr(policy, "reset"):
+            policy.reset()
+    try:
+        obs, info = env.reset(seed=job.seed)
+        seen, labels = [obs], []
+        terminated = truncated = lifting = False
+        start = np.ones(1, dtype=bool)
+        while not (terminated or truncated):
+            if not lifting:
+                label, _ = expert.predict(obs, None, start, True)
+                labels.append(np.asarray(label, dtype=np.float32))
+            action, _ = learner.predict(obs, None, start, True)
+            start = np.zeros(1, dtype=bool)
+            lifting = lifting or bool(np.asarray(action)[LIFT_INDEX] > 0.0)
+            obs, _, terminated, truncated, info = env.step(action)
+            if not lifting:
+                seen.append(obs)
+    finally:
+        env.close()
+    angle = info.get("grasp_angle_at_lift_deg")
+    return RelabelledEpisode(
+        job.seed,
+        {k: np.stack([o[k] for o in seen[: len(labels) + 1]]) for k in seen[0]},
+        np.stack(labels),
+        bool(info.get("is_success", False)),
+        math.isfinite(float(info.get("time_to_lift_s", math.nan))),
+        math.nan if angle is None else float(angle),
+    )
+
+
+def relabel_cell(jobs: Sequence[RelabelJob]) -> list[RelabelledEpisode]:
+    """The backend task of relabelling: each job of the cell (:func:`relabel_episode`)."""
+    return [relabel_episode(job) for job in jobs]
+
+
+def relabel(learner: str, expert: str, env_id: str, env_kwargs: dict[str, Any],
+            seeds: Sequence[int], workers: int = 1, backend: str = "local",
+            ) -> tuple[Demonstrations, list[RelabelledEpisode]]:  # fmt: skip
+    """The learner's episodes on ``seeds``, labelled by the expert, in seed order."""
+    jobs = [RelabelJob(learner, expert, env_id, dict(env_kwargs), s) for s in seeds]
+    cells = [jobs[i : i + CELL_EPISODES] for i in range(0, len(jobs), CELL_EPISODES)]
+    done: dict[int, list[RelabelledEpisode]] = {}
+    with closing(make_backend(backend).run(cells, workers, task=relabel_cell)) as finished:
+        for index, episodes in finished:
+            done[index] = episodes
+    episodes = [ep for i in range(len(cells)) for ep in done[i]]
+    # every label counts: the expert's lift request and its answers after it (LIFTING mode)
+    demos = from_episodes(((ep.observations, ep.expert_actions) for ep in episodes),
+                          cut_at_lift=False)  # fmt: skip
+    return demos, episodes
+
+
+def summary(episodes: Sequence[RelabelledEpisode]) -> dict[str, Any]:
+    """The learner's lift success and median angle at lift over the relabelled episodes."""
+    angles = [e.angle_at_lift_deg for e in episodes if math.isfinite(e.angle_at_lift_deg)]
+    return {
+        "episodes": len(episodes),
+        "first_seed": episodes[0].seed if episodes else None,
+        "success_rate": float(np.mean([e.is_success for e in episodes])) if episodes else None,
+        "lifted": int(sum(e.lifted for e in episodes)),
+        "angle_at_lift_deg_median": float(np.median(angles)) if angles else None,
+        "labelled_steps": int(sum(len(e.expert_actions) for e in episodes)),
+        "expert_lift_labels": int(sum(np.count_nonzero(e.expert_actions[:, LIFT_INDEX] > 0)
+                                      for e in episodes)),  # fmt: skip
+    }
