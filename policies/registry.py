@@ -66,3 +66,13 @@ def ppo_grasp_22min() -> learned.LearnedPolicy:
 def ppo_grasp_slippery() -> learned.LearnedPolicy:
     """The shipped PPO model of ReflexEnvs/GraspSlippery-v0 after 55 min of training."""
     return learned.load("ppo_grasp_slippery")
+
+
+def bc_grasp() -> learned.LearnedPolicy:
+    """The shipped behaviour-cloning model of CFGD on ReflexEnvs/GraspSlippery-v0."""
+    return learned.load("bc_grasp")
+
+
+def bc_grasp_dagger() -> learned.LearnedPolicy:
+    """bc_grasp after DAgger rounds relabelled by CFGD on ReflexEnvs/GraspSlippery-v0."""
+    return learned.load("bc_grasp_dagger")

@@ -119,6 +119,8 @@ CONSOLE_SCRIPTS = {
     "reflex-deploy": "reflex_envs.jobs.deploy_hardware:main",
     "reflex-bench-speed": "reflex_envs.jobs.bench_speed:main",
     "reflex-record-video": "reflex_envs.jobs.record_video:main",
+    "reflex-record-dataset": "reflex_envs.jobs.record_dataset:main",
+    "reflex-train-bc": "reflex_envs.training.bc_cli:main",
     "reflex-check-robot-server": "reflex_envs.hardware.conformance:main",
 }
 

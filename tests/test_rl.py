@@ -347,7 +347,8 @@ def test_tensorboard_flag_needs_the_package() -> None:
 
 
 def test_shipped_models_load_by_name_and_run() -> None:
-    names = learned.available()
+    # the RL models; the behaviour-cloning ones (algo "bc") are tested in test_bc.py
+    names = [n for n in learned.available() if learned.model_info(n)["algo"] != "bc"]
     envs = {learned.model_info(name)["env_id"] for name in names}
     assert {"ReflexEnvs/Antipodal-v0", "ReflexEnvs/Grasp-v0"} <= envs
     for name in names:

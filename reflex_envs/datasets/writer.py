@@ -77,8 +77,9 @@ class DatasetWriter:
         self.dataset_id, self.episodes = dataset_id, episodes
         self.info = recording_info(policy, env.spec.id, dict(env.spec.kwargs), first_seed,
                                    episodes, command)  # fmt: skip
-        with warnings.catch_warnings():  # Minari asks for an author email
-            warnings.filterwarnings("ignore", "`author_email` is set to None", UserWarning)
+        with warnings.catch_warnings():  # Minari asks for an author email and a code link
+            warnings.filterwarnings("ignore", "`(author_email|code_permalink)` is set to None",
+                                    UserWarning)  # fmt: skip
             self.dataset = minari.create_dataset_from_buffers(
                 dataset_id, [], env=env, eval_env=env, algorithm_name=policy,
                 author="reflex-envs",

@@ -108,7 +108,7 @@ def fit(policy: MultiInputActorCriticPolicy, demos: Demonstrations,
             policy.optimizer.zero_grad()
             loss.backward()
             policy.optimizer.step()
-            total += float(loss) * len(batch)
+            total += float(loss.detach()) * len(batch)
         report.train_loss.append(total / n)
         if n_val:
             with torch.no_grad():

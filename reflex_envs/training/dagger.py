@@ -63,21 +63,22 @@ def relabel_episode(job: RelabelJob) -> RelabelledEpisode:
         terminated = truncated = lifting = False
         start = np.ones(1, dtype=bool)
         while not (terminated or truncated):
-            if not lifting:
+            labelled = not lifting
+            if labelled:
                 label, _ = expert.predict(obs, None, start, True)
                 labels.append(np.asarray(label, dtype=np.float32))
             action, _ = learner.predict(obs, None, start, True)
             start = np.zeros(1, dtype=bool)
             lifting = lifting or bool(np.asarray(action)[LIFT_INDEX] > 0.0)
             obs, _, terminated, truncated, info = env.step(action)
-            if not lifting:
+            if labelled:
                 seen.append(obs)
     finally:
         env.close()
     angle = info.get("grasp_angle_at_lift_deg")
     return RelabelledEpisode(
         job.seed,
-        {k: np.stack([o[k] for o in seen[: len(labels) + 1]]) for k in seen[0]},
+        {k: np.stack([o[k] for o in seen]) for k in seen[0]},
         np.stack(labels),
         bool(info.get("is_success", False)),
         math.isfinite(float(info.get("time_to_lift_s", math.nan))),
