@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from reflex_envs.benchmarking.summary import binomial_ci95
+
 
 def load(paths: list[Path], policies: list[str]) -> dict[str, dict[str, dict]]:
     """env id -> policy -> {"record": record, "angles": [...]}: the first file with a policy
@@ -44,6 +46,16 @@ def load(paths: list[Path], policies: list[str]) -> dict[str, dict[str, dict]]:
                       and e["angle_at_lift_deg"] is not None]  # fmt: skip
             out.setdefault(env, {})[policy] = {"record": record, "angles": angles}
     return out
+
+
+def _interval(record: dict, key: str) -> tuple[float, float]:
+    """The record's 95 % interval; the lift success's from its counts where an older record
+    lacks the key."""
+    if record.get(key) is not None:
+        return tuple(record[key])
+    if key != "success_ci95":
+        raise KeyError(f"record of {record['policy']} lacks {key}")
+    return binomial_ci95(record["successes"], record["episodes"])
 
 
 def _short(env: str) -> str:
@@ -64,8 +76,8 @@ def plot_success(data: dict[str, dict[str, dict]], policies: list[str], path: Pa
             if any(r.get(rate) is None for r in recs):
                 continue
             y = np.array([100 * r[rate] for r in recs])
-            lo = np.array([100 * r[ci][0] for r in recs])
-            hi = np.array([100 * r[ci][1] for r in recs])
+            intervals = np.array([_interval(r, ci) for r in recs])
+            lo, hi = 100 * intervals[:, 0], 100 * intervals[:, 1]
             ax.bar(x + offset, y, 0.34, label=label, yerr=[y - lo, hi - y], capsize=3)
         ax.set_xticks(x, names, rotation=20)
         episodes = {by_policy[p]["record"]["episodes"] for p in names}
