@@ -9,6 +9,7 @@ for each env id, one panel per figure, the policies of ``--policies`` in that or
     OUT/bc_angle_at_lift.png    the true mean angle at the lift request, one box per policy
                                 (episodes that asked for the lift)
 
+``--table [FIRST-LAST]`` prints Markdown rows from the episodes instead (of those seeds only).
 ``--model`` (a ``reflex-train-bc`` JSON with DAgger rounds) adds
 
     OUT/bc_dagger_rounds.png    each round's model on the next round's relabelling seeds: lift
@@ -28,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from reflex_envs.benchmarking.summary import binomial_ci95
+from reflex_envs.benchmarking.summary import binomial_ci95, iqr, median
 
 
 def load(paths: list[Path], policies: list[str]) -> dict[str, dict[str, dict]]:
@@ -122,14 +123,60 @@ def plot_rounds(run: dict, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
+def table(paths: list[Path], policies: list[str], seeds: range | None) -> str:
+    """Markdown rows per env and policy from the files' episodes (on ``seeds`` only, if
+    given): lift success and success after the shake with exact 95 % intervals, the median
+    (IQR) angle at lift, and how the episodes ended."""
+    episodes: dict[tuple[str, str], list[dict]] = {}
+    for path in paths:
+        for e in json.loads(path.read_text())["episodes"]:
+            key = (e["env"], e["policy"])
+            if e["policy"] in policies and (seeds is None or e["seed"] in seeds):
+                episodes.setdefault(key, []).append(e)
+    lines = ["| env | policy | seeds | lift success (95 % interval) | after the shake (95 % "
+             "interval) | angle at lift, median (IQR) [deg] | held / dropped / time limit / "
+             "knocked away | lifts without both fingertips touching |",
+             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for (env, policy), eps in sorted(episodes.items(), key=lambda kv: (
+            kv[0][0], policies.index(kv[0][1]))):  # fmt: skip
+        eps = list({e["seed"]: e for e in eps}.values())  # the first file's episode per seed
+        n, held = len(eps), sum(e["is_success"] for e in eps)
+        survived = [e.get("disturbance_survived") for e in eps]
+        angles = [e["angle_at_lift_deg"] for e in eps if e["angle_at_lift_deg"] is not None]
+        ends = [sum(e["outcome"] == o for e in eps) for o in ("time limit", "knocked away")]
+        lifted = sum(e["outcome"] == "lift test" for e in eps)
+        blind = sum(e["lifted"] and e["angle_at_lift_deg"] is None for e in eps)
+        shake = "-"
+        if any(s is not None for s in survived):
+            k = sum(bool(s) for s in survived)
+            shake = f"{100 * k / n:.0f} % ({_pct(binomial_ci95(k, n))})"
+        angle = f"{median(angles):.1f} ({iqr(angles):.1f})" if angles else "-"
+        seeds_text = f"{min(e['seed'] for e in eps)}-{max(e['seed'] for e in eps)}"
+        lines.append(f"| {_short(env)} | {policy} | {seeds_text} | {100 * held / n:.0f} % "
+                     f"({_pct(binomial_ci95(held, n))}) | {shake} | {angle} | {held} / "
+                     f"{lifted - held} / {ends[0]} / {ends[1]} | {blind} |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def _pct(interval: tuple[float, float]) -> str:
+    return f"{100 * interval[0]:.1f}-{100 * interval[1]:.1f}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--bench", type=Path, nargs="+", required=True)
     parser.add_argument("--policies", required=True, help="comma-separated, in plot order")
     parser.add_argument("--model", type=Path, help="a reflex-train-bc JSON with DAgger rounds")
     parser.add_argument("--out", type=Path, default=Path("docs/figures"))
+    parser.add_argument("--table", metavar="FIRST-LAST", nargs="?", const="",
+                        help="print Markdown rows from the episodes (of seeds FIRST-LAST)")
     args = parser.parse_args(argv)
     policies = [p.strip() for p in args.policies.split(",") if p.strip()]
+    if args.table is not None:
+        first, _, last = args.table.partition("-")
+        seeds = range(int(first), int(last) + 1) if args.table else None
+        print(table(args.bench, policies, seeds))
+        return 0
     data = load(args.bench, policies)
     plot_success(data, policies, args.out / "bc_success.png")
     plot_angles(data, policies, args.out / "bc_angle_at_lift.png")

@@ -21,9 +21,8 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import MultiInputActorCriticPolicy
 
-from reflex_envs.envs.grasp_interface import LIFT_INDEX
 from reflex_envs.learned import LearnedPolicy, ObservationNormalizer
-from reflex_envs.training.bc_data import Demonstrations
+from reflex_envs.training.bc_data import LIFT, Demonstrations
 
 POLICY_CLASS = "MultiInputActorCriticPolicy"
 """The SB3 policy class of a behaviour-cloning model (its file pair's ``policy_class``)."""
@@ -83,7 +82,7 @@ def _loss(policy: MultiInputActorCriticPolicy, obs: dict, actions: torch.Tensor,
           lift_weight: float) -> torch.Tensor:  # fmt: skip
     mean = policy.get_distribution(obs).distribution.mean
     weights = torch.ones_like(actions)
-    weights[:, LIFT_INDEX] = torch.where(actions[:, LIFT_INDEX] > 0, lift_weight, 1.0)
+    weights[:, LIFT] = torch.where(actions[:, LIFT] > 0, lift_weight, 1.0)
     return (weights * (mean - actions) ** 2).sum(dim=1).mean()
 
 

@@ -15,8 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from reflex_envs.envs.grasp_interface import LIFT_INDEX
 from reflex_envs.learned import ObservationNormalizer
+
+LIFT = -1
+"""Index of the lift request in a Grasp action: its last entry, whatever the hand."""
 
 
 @dataclass(frozen=True)
@@ -34,7 +36,7 @@ class Demonstrations:
     @property
     def lift_requests(self) -> int:
         """Steps whose action asks for the lift test."""
-        return int(np.count_nonzero(self.actions[:, LIFT_INDEX] > 0.0))
+        return int(np.count_nonzero(self.actions[:, LIFT] > 0.0))
 
     def __add__(self, other: Demonstrations) -> Demonstrations:
         return Demonstrations(
@@ -61,7 +63,7 @@ class Demonstrations:
 def until_lift(actions: np.ndarray) -> int:
     """Steps of an episode that the policy controls: up to and including its first lift
     request (all of them without one)."""
-    lifts = np.flatnonzero(np.asarray(actions)[:, LIFT_INDEX] > 0.0)
+    lifts = np.flatnonzero(np.asarray(actions)[:, LIFT] > 0.0)
     return int(lifts[0]) + 1 if lifts.size else len(actions)
 
 

@@ -21,8 +21,7 @@ import numpy as np
 
 from reflex_envs.benchmarking.backends import CELL_EPISODES, make_backend
 from reflex_envs.benchmarking.episodes import make_policy
-from reflex_envs.envs.grasp_interface import LIFT_INDEX
-from reflex_envs.training.bc_data import Demonstrations, from_episodes
+from reflex_envs.training.bc_data import LIFT, Demonstrations, from_episodes
 
 
 @dataclass(frozen=True)
@@ -69,7 +68,7 @@ def relabel_episode(job: RelabelJob) -> RelabelledEpisode:
                 labels.append(np.asarray(label, dtype=np.float32))
             action, _ = learner.predict(obs, None, start, True)
             start = np.zeros(1, dtype=bool)
-            lifting = lifting or bool(np.asarray(action)[LIFT_INDEX] > 0.0)
+            lifting = lifting or bool(np.asarray(action)[LIFT] > 0.0)
             obs, _, terminated, truncated, info = env.step(action)
             if labelled:
                 seen.append(obs)
@@ -123,6 +122,6 @@ def summary(episodes: Sequence[RelabelledEpisode]) -> dict[str, Any]:
         "lifted": int(sum(e.lifted for e in episodes)),
         "angle_at_lift_deg_median": float(np.median(angles)) if angles else None,
         "labelled_steps": int(sum(len(e.expert_actions) for e in episodes)),
-        "expert_lift_labels": int(sum(np.count_nonzero(e.expert_actions[:, LIFT_INDEX] > 0)
+        "expert_lift_labels": int(sum(np.count_nonzero(e.expert_actions[:, LIFT] > 0)
                                       for e in episodes)),  # fmt: skip
     }
