@@ -1,29 +1,28 @@
 #!/usr/bin/env python
-"""Figures of the behaviour-cloning comparison, from benchmark JSON and the BC model's JSON.
+"""Figures and table of the behaviour-cloning comparison, from benchmark JSON episodes.
 
-``--bench`` takes ``scripts/benchmark.py --json`` files (their ``records`` and ``episodes``);
-for each env id, one panel per figure, the policies of ``--policies`` in that order:
+``--bench`` takes ``scripts/benchmark.py --json`` files; their ``episodes`` (the first file's
+episode wins a seed given twice), optionally of ``--seeds FIRST-LAST,...`` only, give per env id and
+policy (``--policies``, in that order) the lift success and the success after the shake with
+exact 95 % intervals, the angle at lift and how the episodes ended:
 
-    OUT/bc_success.png          lift success and success after the disturbance (where one ran),
-                                with the records' exact 95 % intervals as error bars
+    OUT/bc_success.png          lift success and success after the shake (where one ran), one
+                                panel per env id, exact 95 % intervals as error bars
     OUT/bc_angle_at_lift.png    the true mean angle at the lift request, one box per policy
-                                (episodes that asked for the lift)
+                                (episodes that asked for the lift with both fingertips touching)
 
-``--table [FIRST-LAST]`` prints Markdown rows from the episodes instead (of those seeds only).
-``--model`` (a ``reflex-train-bc`` JSON with DAgger rounds) adds
-
-    OUT/bc_dagger_rounds.png    each round's model on the next round's relabelling seeds: lift
-                                success and median angle at lift, against the round
+``--table`` prints the Markdown table instead.
 
     python scripts/plot_bc.py --bench docs/data/bc_grasp_default.json \\
-        docs/data/rl_grasp_benchmark.json --policies vanilla,cfgd,ppo_grasp,bc_grasp \\
-        --model policies/models/bc_grasp_dagger.json --out docs/figures
+        docs/data/bc_reference_default.json --policies vanilla,cfgd,ppo_grasp,bc_grasp \\
+        --seeds 1000-1049,10000-10049 --out docs/figures
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,159 +31,141 @@ from matplotlib.figure import Figure
 from reflex_envs.benchmarking.summary import binomial_ci95, iqr, median
 
 
-def load(paths: list[Path], policies: list[str]) -> dict[str, dict[str, dict]]:
-    """env id -> policy -> {"record": record, "angles": [...]}: the first file with a policy
-    on an env wins (files are read in order)."""
-    out: dict[str, dict[str, dict]] = {}
-    for path in paths:
-        doc = json.loads(path.read_text())
-        for record in doc["records"]:
-            env, policy = record["env"], record["policy"]
-            if policy not in policies or policy in out.get(env, {}):
-                continue
-            angles = [e["angle_at_lift_deg"] for e in doc["episodes"]
-                      if e["env"] == env and e["policy"] == policy
-                      and e["angle_at_lift_deg"] is not None]  # fmt: skip
-            out.setdefault(env, {})[policy] = {"record": record, "angles": angles}
-    return out
+@dataclass(frozen=True)
+class Row:
+    """One policy on one env id over its episodes."""
+
+    env: str
+    policy: str
+    episodes: list[dict]
+
+    @property
+    def n(self) -> int:
+        return len(self.episodes)
+
+    def count(self, outcome: str) -> int:
+        return sum(e["outcome"] == outcome for e in self.episodes)
+
+    @property
+    def held(self) -> int:
+        return sum(bool(e["is_success"]) for e in self.episodes)
+
+    @property
+    def survived(self) -> int | None:
+        """Episodes still held after the disturbance; None without one."""
+        flags = [e.get("disturbance_survived") for e in self.episodes]
+        return None if all(f is None for f in flags) else sum(bool(f) for f in flags)
+
+    @property
+    def angles(self) -> list[float]:
+        return [e["angle_at_lift_deg"] for e in self.episodes
+                if e["angle_at_lift_deg"] is not None]  # fmt: skip
+
+    @property
+    def blind_lifts(self) -> int:
+        """Lift requests without both fingertips truly touching (no angle at lift)."""
+        return sum(bool(e["lifted"]) and e["angle_at_lift_deg"] is None for e in self.episodes)
 
 
-def _interval(record: dict, key: str) -> tuple[float, float]:
-    """The record's 95 % interval; the lift success's from its counts where an older record
-    lacks the key."""
-    if record.get(key) is not None:
-        return tuple(record[key])
-    if key != "success_ci95":
-        raise KeyError(f"record of {record['policy']} lacks {key}")
-    return binomial_ci95(record["successes"], record["episodes"])
-
-
-def _short(env: str) -> str:
-    return env.split("/")[-1]
-
-
-def plot_success(data: dict[str, dict[str, dict]], policies: list[str], path: Path) -> None:
-    fig = Figure(figsize=(4.2 * len(data), 3.4), layout="constrained")
-    for ax, (env, by_policy) in zip(fig.subplots(1, len(data), squeeze=False)[0], data.items(),
-                                    strict=True):  # fmt: skip
-        names = [p for p in policies if p in by_policy]
-        x = np.arange(len(names))
-        for offset, (rate, ci, label) in zip((-0.18, 0.18), (
-                ("success_rate", "success_ci95", "lift"),
-                ("disturbance_success_rate", "disturbance_ci95", "after the shake")),
-                strict=True):  # fmt: skip
-            recs = [by_policy[p]["record"] for p in names]
-            if any(r.get(rate) is None for r in recs):
-                continue
-            y = np.array([100 * r[rate] for r in recs])
-            intervals = np.array([_interval(r, ci) for r in recs])
-            lo, hi = 100 * intervals[:, 0], 100 * intervals[:, 1]
-            ax.bar(x + offset, y, 0.34, label=label, yerr=[y - lo, hi - y], capsize=3)
-        ax.set_xticks(x, names, rotation=20)
-        episodes = {by_policy[p]["record"]["episodes"] for p in names}
-        ax.set(ylim=(0, 105), ylabel="success [%]",
-               title=f"{_short(env)}, {'/'.join(map(str, sorted(episodes)))} episodes")
-        ax.grid(axis="y", alpha=0.3)
-        ax.legend(loc="lower left", fontsize=8)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-
-
-def plot_angles(data: dict[str, dict[str, dict]], policies: list[str], path: Path) -> None:
-    fig = Figure(figsize=(4.2 * len(data), 3.4), layout="constrained")
-    for ax, (env, by_policy) in zip(fig.subplots(1, len(data), squeeze=False)[0], data.items(),
-                                    strict=True):  # fmt: skip
-        names = [p for p in policies if p in by_policy]
-        ax.boxplot([by_policy[p]["angles"] for p in names], tick_labels=names)
-        ax.tick_params(axis="x", rotation=20)
-        ax.set(ylabel="true mean angle at lift [deg]", title=_short(env))
-        ax.grid(axis="y", alpha=0.3)
-    fig.savefig(path, dpi=110)
-
-
-def plot_rounds(run: dict, path: Path) -> None:
-    rounds = [r for r in run["rounds"] if "learner_on_next_seeds" in r]
-    if not rounds:
-        raise SystemExit("--model: the JSON has no DAgger rounds")
-    r = [row["round"] for row in rounds]
-    seen = [row["learner_on_next_seeds"] for row in rounds]
-    fig = Figure(figsize=(7.5, 3.0), layout="constrained")
-    ax_s, ax_a = fig.subplots(1, 2)
-    ax_s.plot(r, [100 * s["success_rate"] for s in seen], "o-")
-    ax_s.set(xlabel="round (0: plain BC)", ylabel="lift success [%]", ylim=(-3, 103))
-    ax_a.plot(r, [s["angle_at_lift_deg_median"] or np.nan for s in seen], "o-")
-    ax_a.set(xlabel="round (0: plain BC)", ylabel="median angle at lift [deg]")
-    for ax in (ax_s, ax_a):
-        ax.set_xticks(r)
-        ax.grid(alpha=0.3)
-    n = seen[0]["episodes"]
-    fig.suptitle(f"each round's model on the next {n} relabelling seeds ({run['env_id']})",
-                 fontsize=9)  # fmt: skip
-    fig.savefig(path, dpi=110)
-
-
-def table(paths: list[Path], policies: list[str], seeds: range | None) -> str:
-    """Markdown rows per env and policy from the files' episodes (on ``seeds`` only, if
-    given): lift success and success after the shake with exact 95 % intervals, the median
-    (IQR) angle at lift, and how the episodes ended."""
-    episodes: dict[tuple[str, str], list[dict]] = {}
+def rows(paths: list[Path], policies: list[str], seeds: set[int] | None) -> list[Row]:
+    """Per env id (in first-seen order) and policy (in ``policies`` order)."""
+    found: dict[tuple[str, str], dict[int, dict]] = {}
     for path in paths:
         for e in json.loads(path.read_text())["episodes"]:
-            key = (e["env"], e["policy"])
             if e["policy"] in policies and (seeds is None or e["seed"] in seeds):
-                episodes.setdefault(key, []).append(e)
+                found.setdefault((e["env"], e["policy"]), {}).setdefault(e["seed"], e)
+    envs = list(dict.fromkeys(env for env, _ in found))
+    return [Row(env, p, sorted(found[env, p].values(), key=lambda e: e["seed"]))
+            for env in envs for p in policies if (env, p) in found]  # fmt: skip
+
+
+def _rate(k: int, n: int) -> str:
+    low, high = binomial_ci95(k, n)
+    return f"{100 * k / n:.0f} % ({100 * low:.1f}-{100 * high:.1f})"
+
+
+def table(all_rows: list[Row]) -> str:
     lines = ["| env | policy | seeds | lift success (95 % interval) | after the shake (95 % "
              "interval) | angle at lift, median (IQR) [deg] | held / dropped / time limit / "
              "knocked away | lifts without both fingertips touching |",
              "|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for (env, policy), eps in sorted(episodes.items(), key=lambda kv: (
-            kv[0][0], policies.index(kv[0][1]))):  # fmt: skip
-        eps = list({e["seed"]: e for e in eps}.values())  # the first file's episode per seed
-        n, held = len(eps), sum(e["is_success"] for e in eps)
-        survived = [e.get("disturbance_survived") for e in eps]
-        angles = [e["angle_at_lift_deg"] for e in eps if e["angle_at_lift_deg"] is not None]
-        ends = [sum(e["outcome"] == o for e in eps) for o in ("time limit", "knocked away")]
-        lifted = sum(e["outcome"] == "lift test" for e in eps)
-        blind = sum(e["lifted"] and e["angle_at_lift_deg"] is None for e in eps)
-        shake = "-"
-        if any(s is not None for s in survived):
-            k = sum(bool(s) for s in survived)
-            shake = f"{100 * k / n:.0f} % ({_pct(binomial_ci95(k, n))})"
-        angle = f"{median(angles):.1f} ({iqr(angles):.1f})" if angles else "-"
-        seeds_text = f"{min(e['seed'] for e in eps)}-{max(e['seed'] for e in eps)}"
-        lines.append(f"| {_short(env)} | {policy} | {seeds_text} | {100 * held / n:.0f} % "
-                     f"({_pct(binomial_ci95(held, n))}) | {shake} | {angle} | {held} / "
-                     f"{lifted - held} / {ends[0]} / {ends[1]} | {blind} |")  # fmt: skip
+    for r in all_rows:
+        shake = "-" if r.survived is None else _rate(r.survived, r.n)
+        angle = f"{median(r.angles):.1f} ({iqr(r.angles):.1f})" if r.angles else "-"
+        seeds = f"{r.episodes[0]['seed']}-{r.episodes[-1]['seed']}"
+        ends = f"{r.held} / {r.count('lift test') - r.held} / {r.count('time limit')} / " \
+               f"{r.count('knocked away')}"  # fmt: skip
+        lines.append(f"| {r.env.split('/')[-1]} | {r.policy} | {seeds} | {_rate(r.held, r.n)} | "
+                     f"{shake} | {angle} | {ends} | {r.blind_lifts} |")  # fmt: skip
     return "\n".join(lines)
 
 
-def _pct(interval: tuple[float, float]) -> str:
-    return f"{100 * interval[0]:.1f}-{100 * interval[1]:.1f}"
+def _panels(all_rows: list[Row]) -> tuple[Figure, dict[str, object], dict[str, list[Row]]]:
+    by_env: dict[str, list[Row]] = {}
+    for r in all_rows:
+        by_env.setdefault(r.env, []).append(r)
+    fig = Figure(figsize=(4.4 * len(by_env), 3.5), layout="constrained")
+    axes = dict(zip(by_env, fig.subplots(1, len(by_env), squeeze=False)[0], strict=True))
+    return fig, axes, by_env
+
+
+def plot_success(all_rows: list[Row], path: Path) -> None:
+    fig, axes, by_env = _panels(all_rows)
+    for env, env_rows in by_env.items():
+        ax, x = axes[env], np.arange(len(env_rows))
+        measures = [("lift", [r.held for r in env_rows])]
+        if all(r.survived is not None for r in env_rows):
+            measures.append(("after the shake", [r.survived for r in env_rows]))
+        width = 0.8 / len(measures)
+        for i, (label, counts) in enumerate(measures):
+            n = [r.n for r in env_rows]
+            y = np.array([100 * k / m for k, m in zip(counts, n, strict=True)])
+            ci = 100 * np.array([binomial_ci95(k, m) for k, m in zip(counts, n, strict=True)])
+            ax.bar(x + (i - (len(measures) - 1) / 2) * width, y, width, label=label,
+                   yerr=[y - ci[:, 0], ci[:, 1] - y], capsize=3)  # fmt: skip
+        ax.set_xticks(x, [r.policy for r in env_rows], rotation=20)
+        seeds = f"{env_rows[0].episodes[0]['seed']}-{env_rows[0].episodes[-1]['seed']}"
+        ax.set(ylim=(0, 105), ylabel="success [%]", title=f"{env.split('/')[-1]}, seeds {seeds}")
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def plot_angles(all_rows: list[Row], path: Path) -> None:
+    fig, axes, by_env = _panels(all_rows)
+    for env, env_rows in by_env.items():
+        ax = axes[env]
+        ax.boxplot([r.angles or [np.nan] for r in env_rows],
+                   tick_labels=[f"{r.policy}\n({len(r.angles)})" for r in env_rows])  # fmt: skip
+        ax.tick_params(axis="x", labelsize=8)
+        ax.set(ylabel="true mean angle at lift [deg]", title=env.split("/")[-1])
+        ax.grid(axis="y", alpha=0.3)
+    fig.savefig(path, dpi=110)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--bench", type=Path, nargs="+", required=True)
     parser.add_argument("--policies", required=True, help="comma-separated, in plot order")
-    parser.add_argument("--model", type=Path, help="a reflex-train-bc JSON with DAgger rounds")
+    parser.add_argument("--seeds", metavar="FIRST-LAST,...", help="only these seeds")
+    parser.add_argument("--table", action="store_true", help="print the Markdown table only")
     parser.add_argument("--out", type=Path, default=Path("docs/figures"))
-    parser.add_argument("--table", metavar="FIRST-LAST", nargs="?", const="",
-                        help="print Markdown rows from the episodes (of seeds FIRST-LAST)")
     args = parser.parse_args(argv)
     policies = [p.strip() for p in args.policies.split(",") if p.strip()]
-    if args.table is not None:
-        first, _, last = args.table.partition("-")
-        seeds = range(int(first), int(last) + 1) if args.table else None
-        print(table(args.bench, policies, seeds))
+    seeds = None
+    if args.seeds:
+        bounds = [part.partition("-") for part in args.seeds.split(",")]
+        seeds = {s for first, _, last in bounds for s in range(int(first), int(last) + 1)}
+    found = rows(args.bench, policies, seeds)
+    if not found:
+        parser.error("no episodes of these policies (and seeds) in the files")
+    if args.table:
+        print(table(found))
         return 0
-    data = load(args.bench, policies)
-    plot_success(data, policies, args.out / "bc_success.png")
-    plot_angles(data, policies, args.out / "bc_angle_at_lift.png")
-    written = ["bc_success.png", "bc_angle_at_lift.png"]
-    if args.model:
-        plot_rounds(json.loads(args.model.read_text()), args.out / "bc_dagger_rounds.png")
-        written.append("bc_dagger_rounds.png")
-    print(f"figures in {args.out}: {', '.join(written)}")
+    plot_success(found, args.out / "bc_success.png")
+    plot_angles(found, args.out / "bc_angle_at_lift.png")
+    print(f"figures in {args.out}: bc_success.png, bc_angle_at_lift.png")
     return 0
 
 
