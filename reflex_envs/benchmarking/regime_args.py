@@ -1,5 +1,6 @@
 """Command-line forms of the Grasp regime kwargs: ``0.4``, ``0.3:0.6``, ``friction=0.3,0.5``,
-and the regime flags every job that builds Grasp envs shares (:func:`add_regime_arguments`)."""
+the regime flags every job that builds Grasp envs shares (:func:`add_regime_arguments`), and the
+``--policy`` / ``--env`` pair of the jobs that run one policy on one env id."""
 
 from __future__ import annotations
 
@@ -80,3 +81,12 @@ def regime_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     }  # fmt: skip
     kwargs.update({k: getattr(args, k) for k in REGIME_FLAGS if getattr(args, k) is not None})
     return kwargs
+
+
+def add_policy_and_env_arguments(parser: argparse.ArgumentParser, default_env: str) -> None:
+    """``--policy`` (a benchmark spec, default cfgd) and ``--env`` (a simulated Grasp id)."""
+    from reflex_envs.benchmarking.policy_specs import valid_specs
+    from reflex_envs.registration import grasp_env_ids
+
+    parser.add_argument("--policy", default="cfgd", help=f"one of: {', '.join(valid_specs())}")
+    parser.add_argument("--env", default=default_env, help=f"one of: {', '.join(grasp_env_ids())}")

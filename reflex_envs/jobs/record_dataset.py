@@ -25,9 +25,13 @@ import time
 
 import gymnasium as gym
 
-from reflex_envs.benchmarking import PolicySpecError, valid_specs
+from reflex_envs.benchmarking import PolicySpecError
 from reflex_envs.benchmarking.backends import BACKENDS, make_backend
-from reflex_envs.benchmarking.regime_args import add_regime_arguments, regime_kwargs
+from reflex_envs.benchmarking.regime_args import (
+    add_policy_and_env_arguments,
+    add_regime_arguments,
+    regime_kwargs,
+)
 from reflex_envs.cli import check_env_ids, check_extra, docstring_parser
 from reflex_envs.extras import MissingExtraError
 from reflex_envs.registration import grasp_env_ids
@@ -41,10 +45,7 @@ def default_dataset_id(policy: str, env_id: str) -> str:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = docstring_parser(__doc__)
-    parser.add_argument("--policy", default="cfgd", help=f"one of: {', '.join(valid_specs())}")
-    parser.add_argument(
-        "--env", default="ReflexEnvs/GraspSlippery-v0", help=f"one of: {', '.join(grasp_env_ids())}"
-    )
+    add_policy_and_env_arguments(parser, "ReflexEnvs/GraspSlippery-v0")
     parser.add_argument("--episodes", type=int, default=100, help="episodes (seeds) to record")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     parser.add_argument("--dataset-id", help="Minari id, (namespace/)name-vN; default "

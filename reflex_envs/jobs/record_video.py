@@ -16,7 +16,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from reflex_envs.benchmarking import PolicySpecError, resolve_policy, valid_specs
+from reflex_envs.benchmarking import PolicySpecError, resolve_policy
+from reflex_envs.benchmarking.regime_args import add_policy_and_env_arguments
 from reflex_envs.cli import check_env_ids, check_extra, check_output, docstring_parser
 from reflex_envs.extras import MissingExtraError
 from reflex_envs.registration import grasp_env_ids
@@ -26,10 +27,7 @@ from reflex_envs.sensors import PRESETS
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = docstring_parser(__doc__)
-    parser.add_argument("--policy", default="cfgd", help=f"one of: {', '.join(valid_specs())}")
-    parser.add_argument(
-        "--env", default="ReflexEnvs/Grasp-v0", help=f"one of: {', '.join(grasp_env_ids())}"
-    )
+    add_policy_and_env_arguments(parser, "ReflexEnvs/Grasp-v0")
     parser.add_argument("--seed", type=int, default=0, help="episode seed")
     parser.add_argument("--out", type=Path, default=Path("episode.mp4"), help="an .mp4 or .gif")
     parser.add_argument("--fps", type=float, default=25.0, help="frames per second (real time)")
