@@ -86,7 +86,8 @@ def test_recorded_requests_replayed_after_an_estop_have_no_effect(
         assert server.counters["rejected_replayed"] == 3
         assert operator.status().controller == controller.client  # not locked out
         assert (server.mode, driver.resets, len(driver.commands)) == ("estop", 1, 1)
-        assert operator.next_state().mode == "estop"
+        # States published before the e-stop may still be queued on a loaded machine.
+        assert until(lambda: operator.next_state().mode == "estop")
         assert controller.call("enable")[0].ok  # the real controller carries on
 
 

@@ -14,7 +14,12 @@ import pytest
 import reflex_envs  # noqa: F401
 from policies import ReflexParams, ReflexPolicy
 from policies.reflex.adjustment import M_CONTACT_FIELDS, TWO_CONTACT_FIELDS, adjustment_field
-from policies.reflex.fields import cfgd_velocity, pgd_velocity, tangent_projection
+from policies.reflex.fields import (
+    cfgd_velocity,
+    m_contact_adjustment_velocity,
+    pgd_velocity,
+    tangent_projection,
+)
 from policies.reflex.grip import HoldForce
 from policies.reflex.hand import fingertips_in
 from policies.reflex.modes import Mode, ReflexModes
@@ -99,6 +104,16 @@ def test_the_field_for_two_contacts_is_the_papers_and_for_three_the_m_contact_on
         adjustment_field("cfgd", 1)
     with pytest.raises(ValueError, match="cfgd, pgd, vanilla"):
         adjustment_field("sgd", 3)
+
+
+def test_the_barrier_field_set_changes_cfgd_on_three_contacts_only() -> None:
+    assert adjustment_field("cfgd", 3, "barrier") is m_contact_adjustment_velocity
+    assert adjustment_field("cfgd", 2, "barrier") is cfgd_velocity  # the paper's on two
+    assert adjustment_field("pgd", 3, "barrier") is pgd_velocity
+    with pytest.raises(ValueError, match="m_contact"):
+        adjustment_field("cfgd", 3, "spread")
+    with pytest.raises(ValueError, match="m_contact_field"):
+        ReflexPolicy("cfgd", m_contact_field="spread")
 
 
 @pytest.mark.parametrize("method", ["cfgd", "pgd"])

@@ -4,8 +4,9 @@ The one place that picks the field: :func:`adjustment_field`. For two contacts i
 paper's eq. (8) (CFGD) or eq. (4) (PGD). For m contacts both fields take their direct m-contact
 form (:mod:`policies.reflex.fields`): the stability angles phi_i = angle(n_i, cbar - c_i) to the
 contacts' centroid cbar, f = sum_i phi_i, PGD descending f, CFGD moving each contact down the
-other contacts' angles, sum_{j != i} grad_{c_i} phi_j. A variant adopted for m >= 3 replaces
-the entry of :data:`M_CONTACT_FIELDS`.
+other contacts' angles, sum_{j != i} grad_{c_i} phi_j. ``m_contact="barrier"`` gives CFGD the
+separation-barrier variant adopted on the analytic surfaces
+(:func:`~policies.reflex.fields.m_contact_adjustment_velocity`) instead.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from policies.reflex.fields import cfgd_velocity, pgd_velocity
+from policies.reflex.fields import cfgd_velocity, m_contact_adjustment_velocity, pgd_velocity
 from reflex_envs.checks import check_choice
 
 Field = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
@@ -35,12 +36,22 @@ M_CONTACT_FIELDS: dict[str, Field | None] = {
     "pgd": pgd_velocity,
     "vanilla": None,
 }
-"""The fields for m >= 3 fingertips: today the direct generalisation of eq. (8) and (4)."""
+"""The fields for m >= 3 fingertips: the direct generalisation of eq. (8) and (4)."""
+
+M_CONTACT_VARIANTS: dict[str, dict[str, Field | None]] = {
+    "direct": M_CONTACT_FIELDS,
+    "barrier": {**M_CONTACT_FIELDS, "cfgd": m_contact_adjustment_velocity},
+}
+"""The m >= 3 field sets by name: the direct generalisation (the default), or CFGD with the
+separation barrier of the analytic m-contact study (PGD stays direct)."""
 
 
-def adjustment_field(method: str, n_contacts: int) -> Field | None:
-    """The adjustment field of ``method`` for ``n_contacts`` fingertips (None for vanilla)."""
+def adjustment_field(method: str, n_contacts: int, m_contact: str = "direct") -> Field | None:
+    """The adjustment field of ``method`` for ``n_contacts`` fingertips (None for vanilla);
+    ``m_contact`` names the :data:`M_CONTACT_VARIANTS` set used for three or more."""
     check_choice("method", method, METHODS)
+    check_choice("m_contact", m_contact, tuple(M_CONTACT_VARIANTS))
     if n_contacts < 2:
         raise ValueError(f"grasp adjustment needs at least 2 contacts, got {n_contacts}")
-    return (TWO_CONTACT_FIELDS if n_contacts == 2 else M_CONTACT_FIELDS)[method]
+    fields = TWO_CONTACT_FIELDS if n_contacts == 2 else M_CONTACT_VARIANTS[m_contact]
+    return fields[method]

@@ -68,13 +68,18 @@ class PolicyHand:
 
     @classmethod
     def of(
-        cls, controller: FingertipController, method: str, virtual_fingers: bool = False
+        cls,
+        controller: FingertipController,
+        method: str,
+        virtual_fingers: bool = False,
+        m_contact: str = "direct",
     ) -> PolicyHand:
-        """The hand of ``controller``, adjusted with ``method``'s field: on each contact, or
-        with ``virtual_fingers`` on the two sides of the hand's opposition
+        """The hand of ``controller``, adjusted with ``method``'s field: on each contact (the
+        ``m_contact`` field set for three or more, :mod:`policies.reflex.adjustment`), or with
+        ``virtual_fingers`` on the two sides of the hand's opposition
         (:mod:`policies.reflex.virtual_fingers`)."""
         robot = controller.robot
-        field = adjustment_field(method, len(robot.reference_local))
+        field = adjustment_field(method, len(robot.reference_local), m_contact)
         angles = None
         if virtual_fingers:
             opposition = robot.arm_hand.opposition

@@ -15,7 +15,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from policies.reflex.adjustment import METHODS, Field
+from policies.reflex.adjustment import M_CONTACT_VARIANTS, METHODS, Field
 from policies.reflex.fields import (
     closing_velocity,
     contact_offset_angle,
@@ -223,6 +223,9 @@ class ReflexPolicy:
         virtual_fingers: Adjust and test the lift on the two sides of the hand's opposition
             as two virtual fingertips (:mod:`policies.reflex.virtual_fingers`) instead of on
             each contact; the same as False on the two-finger hand.
+        m_contact_field: The field set for three or more fingertips
+            (:data:`~policies.reflex.adjustment.M_CONTACT_VARIANTS`): ``"direct"`` (eq. 8 and 4
+            on m contacts) or ``"barrier"`` (CFGD with the separation barrier); no effect on two.
     """
 
     def __init__(
@@ -231,8 +234,10 @@ class ReflexPolicy:
         params: ReflexParams | None = None,
         controller: FingertipController | None = None,
         virtual_fingers: bool = False,
+        m_contact_field: str = "direct",
     ) -> None:
         check_choice("method", method, METHODS)
+        check_choice("m_contact_field", m_contact_field, tuple(M_CONTACT_VARIANTS))
         if params is not None and not isinstance(params, ReflexParams):
             raise TypeError(f"params must be a ReflexParams or None, got {type(params).__name__}")
         if not isinstance(virtual_fingers, bool):
@@ -240,13 +245,14 @@ class ReflexPolicy:
         self.method = method
         self.params = params or ReflexParams()
         self.virtual_fingers = virtual_fingers
+        self.m_contact_field = m_contact_field
         if controller is not None and not isinstance(controller, FingertipController):
             raise TypeError(f"controller must be a FingertipController or None, got {controller!r}")
         self._hands: dict[int, PolicyHand] = {}
         self._fixed = controller is not None
         self._m = DEFAULT_FINGERTIPS
         if controller is not None:
-            hand = PolicyHand.of(controller, method, virtual_fingers)
+            hand = PolicyHand.of(controller, method, virtual_fingers, m_contact_field)
             self._m = hand.n_fingertips
             self._hands[self._m] = hand
         self._modes: list[ReflexModes] = []
@@ -267,7 +273,9 @@ class ReflexPolicy:
         if hand is None:
             p = self.params
             controller = default_controller(n_fingertips, p.horizon, p.min_distance, p.damping)
-            hand = PolicyHand.of(controller, self.method, self.virtual_fingers)
+            hand = PolicyHand.of(
+                controller, self.method, self.virtual_fingers, self.m_contact_field
+            )
             self._hands[n_fingertips] = hand
         return hand
 

@@ -65,3 +65,9 @@ def cfgd_virtual_fingers() -> ReflexPolicy:
 def pgd_virtual_fingers() -> ReflexPolicy:
     """PGD on the virtual fingertips (:func:`cfgd_virtual_fingers`'s grouping)."""
     return ReflexPolicy("pgd", virtual_fingers=True)
+
+
+def cfgd_barrier() -> ReflexPolicy:
+    """CFGD with the separation-barrier field on three or more fingertips
+    (``m_contact_field="barrier"``); CFGD itself on two fingers."""
+    return ReflexPolicy("cfgd", m_contact_field="barrier")
