@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import binomtest
 
+from reflex_envs.benchmarking.summary import binomial_ci95
+
 POLICY_ORDER = ("vanilla", "pgd", "cfgd")
 """Policies in table and figure order (others follow in their first order)."""
 
@@ -43,8 +45,8 @@ def short(policy: str) -> str:
 
 def rate_ci(successes: int, trials: int) -> tuple[float, float, float]:
     """Rate and exact (Clopper-Pearson) 95 % interval."""
-    ci = binomtest(successes, trials).proportion_ci(confidence_level=0.95, method="exact")
-    return successes / trials, float(ci.low), float(ci.high)
+    low, high = binomial_ci95(successes, trials)
+    return successes / trials, low, high
 
 
 def load_episodes(paths: Sequence[Path]) -> list[dict]:

@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import reflex_envs  # noqa: F401
 from policies import AntipodalPolicy
 from policies.reflex.fields import cfgd_velocity, spread_cfgd_velocity
-from reflex_envs.envs.antipodal import DEFAULT_MIN_SEPARATION, AntipodalEnv
+from reflex_envs.envs.antipodal import AntipodalEnv
 from reflex_envs.geometry import Ellipsoid, min_pair_distance
 
 ENV_ID = "ReflexEnvs/Antipodal-v0"
@@ -32,14 +32,33 @@ def test_env_checker_passes_with_m_contacts(m: int) -> None:
     assert env.action_space.shape == (m, 3)
 
 
+# Seeded two-contact episodes of the env before it took n_contacts: (seed, contact points at
+# reset [m], f after 20 steps of TWO_CONTACT_ACTION [rad], contact points then [m]).
+TWO_CONTACT_ACTION = np.array([[0.5, -0.25, 0.1], [-0.3, 0.2, 0.4]], dtype=np.float32)
+TWO_CONTACT_EPISODES = [
+    (0, [[0.027287667617, 0.002843950875, 0.00562714925],
+         [0.019340360537, -0.04606000334, 0.002133280039]],
+     2.8672154318553096,
+     [[0.033357296139, -0.00229913299, 0.011116269045],
+      [0.013651309535, -0.042749796063, 0.009962553158]]),
+    (1, [[-0.022571142763, 0.02442763932, 0.015325014479],
+         [-0.049340590835, -0.016229543835, 0.000513794133]],
+     1.105295981544544,
+     [[-0.013087132014, 0.02514786087, 0.017599025741],
+      [-0.054486565292, -0.011387264356, 0.008497540839]]),
+]  # fmt: skip
+
+
 def test_default_is_two_contacts_and_same_seed_same_episode() -> None:
     a = gym.make(ENV_ID).unwrapped
-    b = gym.make(ENV_ID, n_contacts=2, min_separation=DEFAULT_MIN_SEPARATION).unwrapped
     assert a.n_contacts == 2 and a.action_space.shape == (2, 3)
-    for seed in range(3):
-        oa, _ = a.reset(seed=seed)
-        ob, _ = b.reset(seed=seed)
-        np.testing.assert_array_equal(oa["contact_point"], ob["contact_point"])
+    for seed, start, f_after, points_after in TWO_CONTACT_EPISODES:
+        obs, _ = a.reset(seed=seed)
+        np.testing.assert_allclose(obs["contact_point"], start, rtol=0, atol=1e-12)
+        for _ in range(20):
+            obs, _, _, _, info = a.step(TWO_CONTACT_ACTION)
+        assert info["f"] == f_after
+        np.testing.assert_allclose(obs["contact_point"], points_after, rtol=0, atol=1e-12)
     c = gym.make(ENV_ID, n_contacts=3)
     d = gym.make(ENV_ID, n_contacts=3)
     c.action_space.seed(1)

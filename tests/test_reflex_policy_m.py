@@ -13,7 +13,7 @@ import pytest
 
 import reflex_envs  # noqa: F401
 from policies import ReflexParams, ReflexPolicy
-from policies.reflex.adjustment import M_CONTACT_FIELDS, TWO_CONTACT_FIELDS, adjustment_field
+from policies.reflex.adjustment import FIELDS, adjustment_field
 from policies.reflex.fields import (
     cfgd_velocity,
     m_contact_adjustment_velocity,
@@ -95,11 +95,11 @@ def test_hold_force_learns_the_edge_on_any_of_three_fingertips() -> None:
 
 # ---------------------------------------------------------------- fields and twists for m = 3
 def test_the_field_for_two_contacts_is_the_papers_and_for_three_the_m_contact_one() -> None:
-    assert adjustment_field("cfgd", 2) is cfgd_velocity is TWO_CONTACT_FIELDS["cfgd"]
+    assert adjustment_field("cfgd", 2) is cfgd_velocity is FIELDS["cfgd"]
     assert adjustment_field("pgd", 2) is pgd_velocity
     assert adjustment_field("vanilla", 2) is None and adjustment_field("vanilla", 3) is None
-    assert adjustment_field("cfgd", 3) is M_CONTACT_FIELDS["cfgd"]
-    assert adjustment_field("pgd", 4) is M_CONTACT_FIELDS["pgd"]
+    assert adjustment_field("cfgd", 3) is cfgd_velocity  # the direct generalisation
+    assert adjustment_field("pgd", 4) is pgd_velocity
     with pytest.raises(ValueError, match="at least 2 contacts"):
         adjustment_field("cfgd", 1)
     with pytest.raises(ValueError, match="cfgd, pgd, vanilla"):

@@ -14,7 +14,7 @@ from policies import ReflexPolicy
 from reflex_envs.control import FingertipController
 from reflex_envs.control.limits.collision_pairs import DEFAULT_COLLISION_PAIRS, collision_pairs
 from reflex_envs.envs.disturbance import ShakeScript, WrenchRamp
-from reflex_envs.envs.grasp_axis import across, distance_to_fingertips, grasp_axis, side_shares
+from reflex_envs.envs.grasp_axis import across, distance_to_fingertips, grasp_axis
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.grasp_interface import decode_action, encode_action
 from reflex_envs.envs.lift_test import LiftTest
@@ -25,6 +25,7 @@ from reflex_envs.sim.robot import (
     arm_hand_for,
     arm_hand_of,
     robot_xml_path,
+    side_shares,
 )
 from reflex_envs.sim.scene import build_controller_model
 

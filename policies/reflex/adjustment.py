@@ -24,23 +24,17 @@ Field = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
 METHODS = ("cfgd", "pgd", "vanilla")
 """Reflex methods: eq. (8), eq. (4), or none (closing, then the lift at once)."""
 
-TWO_CONTACT_FIELDS: dict[str, Field | None] = {
+FIELDS: dict[str, Field | None] = {
     "cfgd": cfgd_velocity,
     "pgd": pgd_velocity,
     "vanilla": None,
 }
-"""The paper's fields for two fingertips, exactly eq. (8) and eq. (4)."""
-
-M_CONTACT_FIELDS: dict[str, Field | None] = {
-    "cfgd": cfgd_velocity,
-    "pgd": pgd_velocity,
-    "vanilla": None,
-}
-"""The fields for m >= 3 fingertips: the direct generalisation of eq. (8) and (4)."""
+"""Eq. (8) and eq. (4): the paper's fields for two fingertips, and their direct generalisation
+for m >= 3."""
 
 M_CONTACT_VARIANTS: dict[str, dict[str, Field | None]] = {
-    "direct": M_CONTACT_FIELDS,
-    "barrier": {**M_CONTACT_FIELDS, "cfgd": m_contact_adjustment_velocity},
+    "direct": FIELDS,
+    "barrier": {**FIELDS, "cfgd": m_contact_adjustment_velocity},
 }
 """The m >= 3 field sets by name: the direct generalisation (the default), or CFGD with the
 separation barrier of the analytic m-contact study (PGD stays direct)."""
@@ -53,5 +47,5 @@ def adjustment_field(method: str, n_contacts: int, m_contact: str = "direct") ->
     check_choice("m_contact", m_contact, tuple(M_CONTACT_VARIANTS))
     if n_contacts < 2:
         raise ValueError(f"grasp adjustment needs at least 2 contacts, got {n_contacts}")
-    fields = TWO_CONTACT_FIELDS if n_contacts == 2 else M_CONTACT_VARIANTS[m_contact]
+    fields = FIELDS if n_contacts == 2 else M_CONTACT_VARIANTS[m_contact]
     return fields[method]

@@ -16,6 +16,7 @@ import numpy as np
 
 from reflex_envs.geometry import (
     cross_finger_gradient,
+    grasp_angle_gradients,
     separation_barrier_gradient,
     spread_gradient,
     stability_gradient,
@@ -108,8 +109,8 @@ def null_space_spread_cfgd_velocity(
     if len(points) == 2:
         return cfgd_velocity(points, normals, speed)
     spread = -speed * weight * tangent_projection(spread_gradient(points), normals)
-    g = tangent_projection(stability_gradient(points, normals), normals)
-    return cfgd_velocity(points, normals, speed) + _without_component(spread, g)
+    cfgd, g = _cfgd_and_tangent_grad_f(points, normals, speed)
+    return cfgd + _without_component(spread, g)
 
 
 def barrier_cfgd_velocity(
@@ -128,15 +129,16 @@ def barrier_cfgd_velocity(
         return cfgd_velocity(points, normals, speed)
     gap = ratio * np.sqrt(np.max(np.sum((points[:, None] - points[None]) ** 2, axis=-1)))
     push = -speed * tangent_projection(separation_barrier_gradient(points, gap), normals)
-    g = tangent_projection(stability_gradient(points, normals), normals)
-    return cfgd_velocity(points, normals, speed) + _without_component(push, g)
+    cfgd, g = _cfgd_and_tangent_grad_f(points, normals, speed)
+    return cfgd + _without_component(push, g)
 
 
 def m_contact_adjustment_velocity(points: Array, normals: Array, speed: float) -> Array:
     """The adjustment field adopted for m contacts [m/s]: eq. (8) for two, and for m >= 3 the
     separation-barrier variant :func:`barrier_cfgd_velocity`, the one variant of eq. (8) that
-    converges to non-degenerate grasps at least as often as eq. (8) on every Table I family with
-    three and four contacts (docs/results.md).
+    converges to non-degenerate grasps no less often than eq. (8) on every Table I family with
+    three and four contacts (docs/results.md; with three on ellipsoids only level, 17 against 16
+    of 100).
 
     Args:
         points: contact points c_i [m], world frame, shape ``(m, 3)``, m >= 2.
@@ -147,6 +149,18 @@ def m_contact_adjustment_velocity(points: Array, normals: Array, speed: float) -
         Tangential contact velocities [m/s], world frame, shape ``(m, 3)``.
     """
     return barrier_cfgd_velocity(points, normals, speed)
+
+
+def _cfgd_and_tangent_grad_f(points: Array, normals: Array, speed: float) -> tuple[Array, Array]:
+    """(:func:`cfgd_velocity` [m/s], the tangent-projected grad f [rad/m]), both ``(m, 3)``,
+    from one evaluation of the angle gradients (the sums of
+    :func:`~reflex_envs.geometry.stability_gradient` and
+    :func:`~reflex_envs.geometry.cross_finger_gradient`)."""
+    g = grasp_angle_gradients(points, normals)
+    m = len(g)
+    grad_f = g.sum(axis=0)
+    cross_grad = grad_f - g[np.arange(m), np.arange(m)]
+    return -speed * tangent_projection(cross_grad, normals), tangent_projection(grad_f, normals)
 
 
 def _without_component(v: Array, g: Array) -> Array:

@@ -25,11 +25,10 @@ import numpy as np
 
 from policies.reflex.adjustment import Field
 from policies.reflex.fields import tangent_projection
+from reflex_envs.envs.grasp_axis import Opposition, side_centre
 from reflex_envs.geometry import grasp_angles
 from reflex_envs.geometry.vec3 import norm
 
-Opposition = tuple[tuple[int, ...], tuple[int, ...]]
-"""Fingertip rows (0-based) of the two sides."""
 Angles = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """``(points (m, 3) [m], normals (m, 3)) -> angles [rad]`` whose mean the lift criterion tests."""
 
@@ -42,7 +41,7 @@ def side_contacts(
     A side whose unit normals cancel keeps a zero normal (its angle is then pi/2, no gradient).
     """
     unit = normals / np.maximum(norm(normals), 1e-12)[:, None]
-    centres = np.stack([points[list(side)].mean(axis=0) for side in opposition])
+    centres = np.stack([side_centre(points, side) for side in opposition])
     sums = np.stack([unit[list(side)].sum(axis=0) for side in opposition])
     length = norm(sums)[:, None]
     side_normals = np.divide(sums, length, out=np.zeros_like(sums), where=length > 1e-12)

@@ -1,11 +1,15 @@
 """Command-line forms of the Grasp regime kwargs: ``0.4``, ``0.3:0.6``, ``friction=0.3,0.5``,
 the regime flags every job that builds Grasp envs shares (:func:`add_regime_arguments`), and the
-``--policy`` / ``--env`` pair of the jobs that run one policy on one env id."""
+``--policy`` / ``--env`` pair of the jobs that run one policy on one env id, and the
+``--workers`` / ``--backend`` / ``--ray-address`` flags of the jobs that run cells on a backend."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
+
+from reflex_envs.benchmarking.backends import BACKENDS
+from reflex_envs.cli import check_extra
 
 SWEEP_AXES = ("friction", "mass_scale", "tactile_noise_scale", "disturbance", "pregrasp_error")
 """The env kwargs ``--sweep`` can vary."""
@@ -90,3 +94,30 @@ def add_policy_and_env_arguments(parser: argparse.ArgumentParser, default_env: s
 
     parser.add_argument("--policy", default="cfgd", help=f"one of: {', '.join(valid_specs())}")
     parser.add_argument("--env", default=default_env, help=f"one of: {', '.join(grasp_env_ids())}")
+
+
+def add_backend_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--workers``, ``--backend`` and ``--ray-address`` (check with
+    :func:`check_backend_arguments`)."""
+    parser.add_argument(
+        "--workers", type=int, default=1,
+        help="cells run at a time (capped at the CPUs of the machine or the Ray cluster)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--backend", default="local", choices=BACKENDS,
+        help="local: this process or a process pool; ray: one Ray task per cell",
+    )  # fmt: skip
+    parser.add_argument(
+        "--ray-address", metavar="ADDR",
+        help="Ray instance to join: HOST:PORT, or auto (the running cluster of this node); "
+        "unset: the one RAY_ADDRESS names, else a new local one for the run",
+    )  # fmt: skip
+
+
+def check_backend_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Exit with a usage error for ``--ray-address`` without the Ray backend, or the Ray backend
+    without its extra."""
+    if args.ray_address and args.backend != "ray":
+        parser.error("--ray-address needs --backend ray")
+    if args.backend == "ray":
+        check_extra(parser, "ray", "ray", purpose="--backend ray")

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-Opposition = tuple[tuple[int, ...], tuple[int, ...]]
-"""Fingertip indices (0-based rows) of the two sides."""
+from reflex_envs.sim.robot import Opposition
+
 PINCH: Opposition = ((0,), (1,))
 """The two-finger hand's sides."""
 
@@ -41,15 +41,6 @@ def across(fingertip_pos: np.ndarray, opposition: Opposition = PINCH) -> np.ndar
     out[list(opposition[0])] = b - a
     out[list(opposition[1])] = a - b
     return out
-
-
-def side_shares(opposition: Opposition, m: int) -> np.ndarray:
-    """Per fingertip, 1 / (fingertips on its side), shape (m,): each side's fingertips share its
-    grip force, so the forces across the axis balance (1, 1 for two fingers; 1/2, 1, 1/2)."""
-    shares = np.zeros(m)
-    for side in opposition:
-        shares[list(side)] = 1.0 / len(side)
-    return shares
 
 
 def distance_to_fingertips(point: np.ndarray, fingertip_pos: np.ndarray) -> float:

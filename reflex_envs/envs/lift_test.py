@@ -8,8 +8,9 @@ from itertools import accumulate
 import numpy as np
 
 from reflex_envs.envs.disturbance import ShakeScript, check_disturbance
-from reflex_envs.envs.grasp_axis import PINCH, Opposition, across, side_shares
+from reflex_envs.envs.grasp_axis import PINCH, Opposition, across
 from reflex_envs.envs.grasp_config import GraspTaskConfig
+from reflex_envs.sim.robot import side_shares
 
 
 def phase_steps(seconds: float, dt: float, name: str) -> int:
@@ -55,7 +56,7 @@ class LiftTest:
     (:func:`~reflex_envs.envs.grasp_axis.across`; two fingers: along the line toward the other) at
     ``clip(lift_grip_gain (s_i lift_grip_force - F_i), +-squeeze_speed)``, F_i its sensed normal
     force [N] (0 without a sensed contact) and s_i its share of its side's force
-    (:func:`~reflex_envs.envs.grasp_axis.side_shares`: 1 with two fingers; 1/2, 1, 1/2 with three,
+    (:func:`~reflex_envs.sim.robot.side_shares`: 1 with two fingers; 1/2, 1, 1/2 with three,
     so 2.5 N on fingertips 1 and 3 balance 5 N on fingertip 2): a bounded, regulated pinch, the same
     for every policy. Phases (:func:`lift_phases`, whole control steps): squeeze (grip only), raise
     (grip plus ``raise_height / raise_time`` upward), hold (grip only), then the disturbance's
@@ -80,6 +81,9 @@ class LiftTest:
         self.step = 0
         """Control steps of the test run so far."""
         self._shake = ShakeScript(config, dt, opposition)
+        m = sum(len(side) for side in opposition)
+        self._grip_target = config.lift_grip_force * side_shares(opposition, m)
+        """Normal force [N] each fingertip is regulated to while the test grips, (m,)."""
 
     @property
     def total_steps(self) -> int:
@@ -116,8 +120,7 @@ class LiftTest:
         m = len(fingertip_pos)
         inward = across(fingertip_pos, self.opposition)
         inward /= np.linalg.norm(inward, axis=1, keepdims=True)
-        target = c.lift_grip_force * side_shares(self.opposition, m)
-        error = target - np.asarray(normal_force, dtype=float)
+        error = self._grip_target - np.asarray(normal_force, dtype=float)
         speed = np.minimum(np.maximum(c.lift_grip_gain * error, -c.squeeze_speed), c.squeeze_speed)
         linear = speed[:, None] * inward
         angular = np.zeros((m, 3))

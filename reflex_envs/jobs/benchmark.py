@@ -72,10 +72,12 @@ from reflex_envs.benchmarking import (
     sweep_jobs,
     valid_specs,
 )
-from reflex_envs.benchmarking.backends import BACKENDS, make_backend
+from reflex_envs.benchmarking.backends import make_backend
 from reflex_envs.benchmarking.regime_args import (
     SWEEP_AXES,
+    add_backend_arguments,
     add_regime_arguments,
+    check_backend_arguments,
     parse_sweep,
     regime_kwargs,
 )
@@ -101,19 +103,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--episodes", type=int, default=45, help="episodes (seeds) per env")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
-    parser.add_argument(
-        "--workers", type=int, default=1,
-        help="cells run at a time (capped at the CPUs of the machine or the Ray cluster)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--backend", default="local", choices=BACKENDS,
-        help="local: this process or a process pool; ray: one Ray task per cell",
-    )  # fmt: skip
-    parser.add_argument(
-        "--ray-address", metavar="ADDR",
-        help="Ray instance to join: HOST:PORT, or auto (the running cluster of this node); "
-        "unset: the one RAY_ADDRESS names, else a new local one for the run",
-    )  # fmt: skip
+    add_backend_arguments(parser)
     parser.add_argument(
         "--resume", type=Path, metavar="PATH",
         help="results file (JSON lines) to continue: its cells are skipped, new ones appended; "
@@ -140,10 +130,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if args.plots and args.trace_episodes < 1:
         parser.error("--plots needs --trace-episodes of at least 1 (Fig. 12)")
     check_env_ids(parser, "--envs", args.envs, grasp_env_ids())
-    if args.ray_address and args.backend != "ray":
-        parser.error("--ray-address needs --backend ray")
-    if args.backend == "ray":
-        check_extra(parser, "ray", "ray", purpose="--backend ray")
+    check_backend_arguments(parser, args)
     check_output(parser, "--json", args.json)
     check_output(parser, "--resume", args.resume)
     check_output(parser, "--plots", args.plots, directory=True)

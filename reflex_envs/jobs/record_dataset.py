@@ -26,10 +26,12 @@ import time
 import gymnasium as gym
 
 from reflex_envs.benchmarking import PolicySpecError
-from reflex_envs.benchmarking.backends import BACKENDS, make_backend
+from reflex_envs.benchmarking.backends import make_backend
 from reflex_envs.benchmarking.regime_args import (
+    add_backend_arguments,
     add_policy_and_env_arguments,
     add_regime_arguments,
+    check_backend_arguments,
     regime_kwargs,
 )
 from reflex_envs.cli import check_env_ids, check_extra, docstring_parser
@@ -50,10 +52,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     parser.add_argument("--dataset-id", help="Minari id, (namespace/)name-vN; default "
                         "reflex-envs/<env name>-<policy>-v0")  # fmt: skip
-    parser.add_argument("--workers", type=int, default=1, help="cells recorded at a time")
-    parser.add_argument("--backend", default="local", choices=BACKENDS,
-                        help="local: this process or a process pool; ray: one task per cell")
-    parser.add_argument("--ray-address", metavar="ADDR", help="Ray instance to join (ray backend)")
+    add_backend_arguments(parser)
     add_regime_arguments(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -61,10 +60,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--episodes and --workers must be at least 1")
     check_env_ids(parser, "--env", [args.env], grasp_env_ids())
     check_extra(parser, "datasets", "minari", "h5py", purpose="reflex-record-dataset")
-    if args.ray_address and args.backend != "ray":
-        parser.error("--ray-address needs --backend ray")
-    if args.backend == "ray":
-        check_extra(parser, "ray", "ray", purpose="--backend ray")
+    check_backend_arguments(parser, args)
     args.dataset_id = args.dataset_id or default_dataset_id(args.policy, args.env)
     return args
 

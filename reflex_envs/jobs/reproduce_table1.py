@@ -27,6 +27,7 @@ import numpy as np
 
 from reflex_envs.benchmarking import resolve_policy
 from reflex_envs.cli import check_extra, check_output
+from reflex_envs.envs.antipodal import MAX_CONTACTS
 from reflex_envs.evaluation import EpisodeResult, Policy, run_episode
 from reflex_envs.jobs import table1_contacts
 from reflex_envs.jobs.table1_contacts import run_chunks
@@ -50,7 +51,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "exactly and are not run)",
     )
     parser.add_argument(
-        "--contacts", default="2", help="comma-separated numbers of contacts m, each in 2-16"
+        "--contacts",
+        default="2",
+        help=f"comma-separated numbers of contacts m, each in 2-{MAX_CONTACTS}",
     )
     parser.add_argument(
         "--outcomes",
@@ -91,8 +94,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def _parse_contacts(parser: argparse.ArgumentParser, text: str) -> tuple[int, ...]:
     items = [t.strip() for t in text.split(",") if t.strip()]
-    if not items or not all(t.isdigit() and 2 <= int(t) <= 16 for t in items):
-        parser.error(f"--contacts takes integers in 2-16, comma-separated, got {text!r}")
+    if not items or not all(t.isdigit() and 2 <= int(t) <= MAX_CONTACTS for t in items):
+        parser.error(
+            f"--contacts takes integers in 2-{MAX_CONTACTS}, comma-separated, got {text!r}"
+        )
     if len(set(items)) != len(items):
         parser.error(f"--contacts lists a number twice: {text!r}")
     return tuple(int(t) for t in items)

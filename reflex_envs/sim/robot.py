@@ -40,6 +40,19 @@ class FingerMount:
     offset: tuple[float, float, float]
 
 
+Opposition = tuple[tuple[int, ...], tuple[int, ...]]
+"""Fingertip indices (0-based rows) of a grasp's two sides."""
+
+
+def side_shares(opposition: Opposition, m: int) -> np.ndarray:
+    """Per fingertip, 1 / (fingertips on its side), shape (m,): each side's fingertips share its
+    grip force, so the forces across the axis balance (1, 1 for two fingers; 1/2, 1, 1/2)."""
+    shares = np.zeros(m)
+    for side in opposition:
+        shares[list(side)] = 1.0 / len(side)
+    return shares
+
+
 @dataclass(frozen=True)
 class ArmHand:
     """One arm-hand: its fingers, their order in every array, and how its MJCF is built.
@@ -60,7 +73,7 @@ class ArmHand:
     name: str
     xml: str
     fingers: tuple[int, ...]
-    opposition: tuple[tuple[int, ...], tuple[int, ...]]
+    opposition: Opposition
     mounts: tuple[FingerMount, ...] = ()
     side_by_side: tuple[tuple[int, int], ...] = ()
 
@@ -92,11 +105,7 @@ class ArmHand:
         """Per fingertip, its weight in the grasp centre: the midpoint between the two sides'
         mean fingertip centres (for two fingers the fingertip midpoint; 1/4, 1/2, 1/4 for the
         three-finger hand). The reach brings this point to its target."""
-        weights = [0.0] * len(self.fingers)
-        for side in self.opposition:
-            for tip in side:
-                weights[tip] += 0.5 / len(side)
-        return tuple(weights)
+        return tuple(0.5 * side_shares(self.opposition, len(self.fingers)))
 
     def xml_path(self) -> Path:
         """Path of the installed MJCF the model starts from."""

@@ -22,25 +22,11 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import MultiInputActorCriticPolicy
 
 from reflex_envs.learned import LearnedPolicy, ObservationNormalizer
+from reflex_envs.training.bc_config import BCConfig
 from reflex_envs.training.bc_data import LIFT, Demonstrations
 
 POLICY_CLASS = "MultiInputActorCriticPolicy"
 """The SB3 policy class of a behaviour-cloning model (its file pair's ``policy_class``)."""
-
-
-@dataclass(frozen=True)
-class BCConfig:
-    """Hyperparameters of one fit."""
-
-    net_arch: tuple[int, ...] = (256, 256)
-    epochs: int = 30
-    batch_size: int = 512
-    learning_rate: float = 1e-3
-    lift_weight: float = 20.0
-    """Loss weight of the lift entry on steps whose expert action requests the lift."""
-    validation_fraction: float = 0.1
-    """Share of the steps held out to report the validation loss (0: none)."""
-    seed: int = 0
 
 
 @dataclass

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from reflex_envs.cli import check_extra, check_output, docstring_parser
+from reflex_envs.training.bc_config import BCConfig
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -36,11 +37,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--dataset", required=True, help="Minari dataset id (local)")
     p.add_argument("--all-episodes", action="store_true", help="learn from failed episodes too")
     p.add_argument("--out", type=Path, default=Path("runs/bc"), help="folder of the model files")
-    p.add_argument("--epochs", type=int, default=30, help="epochs of the first fit")
-    p.add_argument("--batch-size", type=int, default=512)
-    p.add_argument("--learning-rate", type=float, default=1e-3)
-    p.add_argument("--net-arch", default="256,256", help="hidden layer sizes")
-    p.add_argument("--lift-weight", type=float, default=20.0,
+    p.add_argument("--epochs", type=int, default=BCConfig.epochs, help="epochs of the first fit")
+    p.add_argument("--batch-size", type=int, default=BCConfig.batch_size)
+    p.add_argument("--learning-rate", type=float, default=BCConfig.learning_rate)
+    p.add_argument("--net-arch", default=",".join(map(str, BCConfig.net_arch)),
+                   help="hidden layer sizes")  # fmt: skip
+    p.add_argument("--lift-weight", type=float, default=BCConfig.lift_weight,
                    help="loss weight of the lift entry on lift-request steps")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of the fit (init, batches)")
     g = p.add_argument_group("DAgger")
@@ -74,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from reflex_envs.datasets.writer import import_minari
     from reflex_envs.learned import BC_ALGO, save
-    from reflex_envs.training.bc import POLICY_CLASS, BCConfig, fit, make_policy
+    from reflex_envs.training.bc import POLICY_CLASS, fit, make_policy
     from reflex_envs.training.bc_data import from_dataset
     from reflex_envs.training.dagger import relabel, summary
 
@@ -125,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
               f"epochs in {report.wall_time_s:.0f} s, loss {report.train_loss[-1]:.4f} / "
               f"validation {report.validation_loss[-1] if report.validation_loss else '-'}; "
               f"{path} at {run['wall_time_s']:.0f} s")  # fmt: skip
-        if r and "learner_on_next_seeds" in run["rounds"][-2]:
+        if r:
             print("  the previous model on this round's seeds: "
                   + json.dumps(run["rounds"][-2]["learner_on_next_seeds"]))
     return 0

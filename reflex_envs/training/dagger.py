@@ -88,7 +88,7 @@ def relabel_episode(job: RelabelJob) -> RelabelledEpisode:
 def relabel_cell(jobs: Sequence[RelabelJob]) -> list[RelabelledEpisode]:
     """The backend task of relabelling: each job of the cell (:func:`relabel_episode`), with
     torch on one thread (the parallelism is in the workers; a learner's forward pass on several
-    threads of a busy machine costs tens of milliseconds a step)."""
+    threads of the overloaded 2-core machine took 90 ms a step instead of 1 ms)."""
     import torch
 
     torch.set_num_threads(1)
