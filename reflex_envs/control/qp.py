@@ -104,7 +104,8 @@ class _Buffers:
     """Preallocated problem arrays for one row layout ((size, soft) per row constraint).
 
     P, c and G are views of one array and the four bounds of another, so that one check
-    covers each; P and G are in Fortran order, as piqp takes them.
+    covers each; P and G are in Fortran order, as piqp takes them. ``rows`` holds each row
+    constraint's (G, lower, upper) views.
     """
 
     def __init__(self, nv: int, n_slack: int, layout: tuple[tuple[int, bool], ...]):
@@ -118,22 +119,57 @@ class _Buffers:
         self.row_lower, self.row_upper = self.bounds[:m], self.bounds[m : 2 * m]
         self.x_lower, self.x_upper = self.bounds[2 * m : 2 * m + n], self.bounds[2 * m + n :]
         self.x_upper[:] = np.inf
+        self.P_joints, self.c_joints = self.P[:nv, :nv], self.c[:nv]
+        self.x_lower_joints, self.x_upper_joints = self.x_lower[:nv], self.x_upper[:nv]
+        stops = np.cumsum([size for size, _ in layout], dtype=int)
+        self.rows = [
+            (self.G[start:stop, :nv], self.row_lower[start:stop], self.row_upper[start:stop])
+            for start, stop in zip((0, *stops[:-1]), stops, strict=True)
+        ]
 
     def is_finite(self) -> bool:
         """Finite P, c, G and no NaN bound (an infinite bound is an absent side)."""
         return bool(np.isfinite(self.data).all()) and not np.isnan(self.bounds).any()
 
 
-def _intersect_boxes(boxes: Sequence[Constraint], nv: int) -> tuple[np.ndarray, np.ndarray]:
-    """Intersect boxes in order, clipping each into the ones before it (lower <= upper)."""
+class _Stack:
+    """The stacked task residuals ``A`` (r, nv) and ``b`` (r,) for one row count per task,
+    with each task's views and the work arrays of ``A^T A`` and ``b^T A``."""
+
+    def __init__(self, nv: int, sizes: tuple[int, ...]):
+        self.A, self.b = np.zeros((sum(sizes), nv)), np.zeros(sum(sizes))
+        stops = np.cumsum(sizes, dtype=int)
+        self.tasks = [
+            (self.A[start:stop], self.b[start:stop])
+            for start, stop in zip((0, *stops[:-1]), stops, strict=True)
+        ]
+        self.gram, self.moment = np.zeros((nv, nv)), np.zeros(nv)
+
+
+def _checked_rows(row: Constraint, shape: tuple[int, int]) -> Constraint:
+    """The rows of a computed constraint, once their shapes fit the buffer rows (k, nv)."""
+    if row.G.shape != shape or len(row.upper) != shape[0]:
+        raise ValueError(f"constraint rows of shape {row.G.shape} do not fit {shape[1]} joints")
+    return row
+
+
+def _check_soft_rows(b: _Buffers) -> None:
+    """Soft rows must bound from below only (their shared slack relaxes lower bounds)."""
+    for (_, soft), (_, _, upper) in zip(b.layout, b.rows, strict=True):
+        if soft and np.any(np.isfinite(upper)):
+            raise ValueError("soft rows must be lower bounds only (upper = inf)")
+
+
+def _intersect_boxes(boxes: Sequence[Constraint], lower: np.ndarray, upper: np.ndarray) -> None:
+    """Intersect boxes in order into lower and upper, clipping each into the ones before it
+    (lower <= upper); no box leaves them unbounded."""
     if not boxes:
-        return np.full(nv, -np.inf), np.full(nv, np.inf)
-    lower, upper = boxes[0].lower, boxes[0].upper
+        lower[:], upper[:] = -np.inf, np.inf
+        return
+    lower[:], upper[:] = boxes[0].lower, boxes[0].upper
     for box in boxes[1:]:
-        lower_next = np.minimum(np.maximum(box.lower, lower), upper)
-        upper = np.maximum(np.minimum(box.upper, upper), lower_next)
-        lower = lower_next
-    return lower, upper
+        np.minimum(np.maximum(box.lower, lower, out=lower), upper, out=lower)
+        np.maximum(np.minimum(box.upper, upper, out=upper), lower, out=upper)
 
 
 class ReflexQP:
@@ -192,6 +228,10 @@ class ReflexQP:
                 raise ValueError(f"unknown piqp settings {unknown}; valid: {sorted(valid)}")
         self._piqp: piqp.DenseSolver | None = None
         self._buffers: _Buffers | None = None
+        self._checked: _Buffers | None = None
+        """The buffers whose soft rows were checked (on their first assembly)."""
+        self._stacks: dict[tuple[int, ...], _Stack] = {}
+        """Stacked residuals per row count of each task (a switched-off task has none)."""
         self._assemble()
 
     def __getstate__(self) -> dict[str, Any]:
@@ -245,40 +285,60 @@ class ReflexQP:
     def _assemble(self) -> _Buffers:
         kinematics = self.kinematics
         nv = kinematics.nv
-        residuals = [task.compute_residual(kinematics) for task in self.tasks]
+        stack = self._stack_for(kinematics)
         boxes: list[Constraint] = []
-        rows: list[Constraint] = []
+        rows: list[Limit | Constraint] = []
+        layout: list[tuple[int, bool]] = []
         for limit in self.limits:
-            constraint = limit.compute_constraint(kinematics)
-            (boxes if constraint.G is None else rows).append(constraint)
-        b = self._buffers_for(rows, nv)
-        if len(residuals) == 1:
-            A, target = residuals[0]
-        else:
-            A = np.concatenate([r.A for r in residuals])
-            target = np.concatenate([r.b for r in residuals])
-        b.P[:nv, :nv] = 2.0 * (A.T @ A)
-        b.c[:nv] = -2.0 * (target @ A)
-        start = 0
-        for row in rows:
-            stop = start + len(row.lower)
-            b.G[start:stop, :nv] = row.G
-            b.row_lower[start:stop] = row.lower
-            b.row_upper[start:stop] = row.upper
-            start = stop
-        b.x_lower[:nv], b.x_upper[:nv] = _intersect_boxes(boxes, nv)
+            row_layout = limit.row_layout()
+            if row_layout is None:
+                constraint = limit.compute_constraint(kinematics)
+                if constraint.G is None:
+                    boxes.append(constraint)
+                    continue
+                row_layout = (len(constraint.lower), constraint.soft)
+                rows.append(constraint)
+            else:
+                rows.append(limit)
+            layout.append(row_layout)
+        b = self._buffers_for(tuple(layout), nv)
+        A = stack.A
+        np.multiply(np.matmul(A.T, A, out=stack.gram), 2.0, out=b.P_joints)
+        np.multiply(np.matmul(stack.b, A, out=stack.moment), -2.0, out=b.c_joints)
+        for row, (G, lower, upper) in zip(rows, b.rows, strict=True):
+            if isinstance(row, Limit):
+                row.write_rows(kinematics, G, lower, upper)
+            else:
+                G[...], lower[...], upper[...], _ = _checked_rows(row, G.shape)
+        if b is not self._checked:
+            _check_soft_rows(b)
+            self._checked = b
+        _intersect_boxes(boxes, b.x_lower_joints, b.x_upper_joints)
         return b
 
-    def _buffers_for(self, rows: Sequence[Constraint], nv: int) -> _Buffers:
+    def _stack_for(self, kinematics: Kinematics) -> _Stack:
+        """The tasks' residuals, written into the stack for their row counts."""
+        nv = kinematics.nv
+        sizes = tuple([task.residual_size(nv) for task in self.tasks])
+        residuals = None
+        if None in sizes:  # a task that tells its rows only by evaluating it
+            residuals = [task.compute_residual(kinematics) for task in self.tasks]
+            sizes = tuple([len(residual.b) for residual in residuals])
+        stack = self._stacks.get(sizes)
+        if stack is None:
+            stack = self._stacks[sizes] = _Stack(nv, sizes)
+        if residuals is None:
+            for task, (A, b) in zip(self.tasks, stack.tasks, strict=True):
+                task.write_residual(kinematics, A, b)
+        else:
+            for residual, (A, b) in zip(residuals, stack.tasks, strict=True):
+                A[...], b[...] = residual
+        return stack
+
+    def _buffers_for(self, layout: tuple[tuple[int, bool], ...], nv: int) -> _Buffers:
         """The buffers for this row layout, rebuilt (and the solver set up again) if it moved."""
-        layout = tuple([(len(row.lower), row.soft) for row in rows])
         if self._buffers is not None and self._buffers.layout == layout:
             return self._buffers
-        for row in rows:
-            if row.G.shape != (len(row.lower), nv) or len(row.upper) != len(row.lower):
-                raise ValueError(f"constraint rows of shape {row.G.shape} do not fit {nv} joints")
-            if row.soft and np.any(np.isfinite(row.upper)):
-                raise ValueError("soft rows must be lower bounds only (upper = inf)")
         n_slack = int(any(soft for _, soft in layout))
         b = _Buffers(nv, n_slack, layout)
         if n_slack:

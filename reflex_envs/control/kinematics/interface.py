@@ -74,6 +74,16 @@ class Kinematics(Protocol):
         """Signed distances of the geom pairs and their gradients d distance / dq."""
         ...
 
+    def write_site_jacobian(self, name: str, rows: slice, out: np.ndarray) -> None:
+        """``site_jacobian(name)[rows]`` written into ``out`` (the QP's preallocated rows)."""
+        ...
+
+    def write_distances(
+        self, pairs: Sequence[GeomPair], distance: np.ndarray, jacobian: np.ndarray
+    ) -> None:
+        """:meth:`distances` written into ``distance`` (k,) and ``jacobian`` (k, nv)."""
+        ...
+
 
 def lookup(kind: str, name: str, ids: dict[str, int]) -> int:
     """The id of a named element; a ValueError listing the valid names if there is none."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -16,6 +17,9 @@ MAX_DISTANCE = 10.0
 
 _MIN_WITNESS_GAP = 1e-12
 """Below this witness-point gap [m] the direction is undefined (the geoms touch)."""
+
+_LINEAR, _ANGULAR = slice(0, 3), slice(3, 6)
+"""The rows of a site Jacobian [linear; angular] that mj_jacSite fills separately."""
 
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
@@ -32,10 +36,6 @@ class _PairSet:
     """(geom 1 id, geom 2 id) per pair, shape (k, 2)."""
     witness: np.ndarray
     """Witness points p1 (on geom 1), p2 (on geom 2), world frame [m], shape (k, 2, 3)."""
-    point1: np.ndarray
-    """View of witness[:, 0]."""
-    point2: np.ndarray
-    """View of witness[:, 1]."""
     queries: list[tuple[int, int, np.ndarray]]
     """(geom 1 id, geom 2 id, its row of fromto) per pair, ready for mj_geomDistance."""
     root: np.ndarray
@@ -43,6 +43,14 @@ class _PairSet:
     signed_moves: np.ndarray
     """[-moves1, moves2], shape (k, 2, nv): moves_i[p, j] = 1.0 if joint j moves geom i of
     pair p."""
+    gap: np.ndarray
+    """Work buffer: p2 - p1 per pair, shape (k, 3)."""
+    gap_norm: np.ndarray
+    """Work buffer: |p2 - p1| per pair, shape (k,)."""
+    scale: np.ndarray
+    """Work buffer: the signed divisor of the normal per pair, shape (k,)."""
+    undefined: np.ndarray
+    """Work buffer: whether a pair's witness gap is too small for a direction, shape (k,)."""
     lever: np.ndarray
     """Work buffer: [(p - c) x n, n] per witness point, shape (k, 2, 6)."""
     outer: np.ndarray
@@ -51,8 +59,20 @@ class _PairSet:
     """Work buffer: p - c per witness point, shape (k, 2, 3)."""
     com: np.ndarray
     """Work buffer: the tree's centre of mass c per witness point, shape (k, 2, 3)."""
+    rates: np.ndarray
+    """Work buffer: each witness point's n . J(p), shape (k, 2, nv)."""
     side_rates: np.ndarray
     """Work buffer: each witness point's signed n . J(p), shape (k, 2, nv)."""
+
+    def __post_init__(self) -> None:
+        k = len(self.geoms)
+        self.point1, self.point2 = self.witness[:, 0], self.witness[:, 1]
+        self.normal = self.lever[:, 0, 3:]
+        """The unit normal n per pair (a view of the first witness point's lever), (k, 3)."""
+        self.lever_cross = self.lever.reshape(2 * k, 6)[:, :3]
+        self.lever_flat = self.lever.reshape(2 * k, 6)
+        self.outer_flat = self.outer.reshape(2 * k, 9)
+        self.rates_flat = self.rates.reshape(2 * k, -1)
 
 
 class MujocoKinematics:
@@ -90,6 +110,10 @@ class MujocoKinematics:
         self._joints = tuple(joints)
         self._joint_ids = ids
         self._qpos_adr = model.jnt_qposadr[ids]
+        first = int(self._qpos_adr[0])
+        contiguous = np.array_equal(self._qpos_adr, np.arange(first, first + len(ids)))
+        self._qpos_index = slice(first, first + len(ids)) if contiguous else self._qpos_adr
+        """Where q sits in qpos: a slice when contiguous (assigned without fancy indexing)."""
         dof_adr = model.jnt_dofadr[ids]
         self._dof_order = None if np.array_equal(dof_adr, np.arange(model.nv)) else dof_adr
         self._site_ids = {model.site(i).name: i for i in range(model.nsite)}
@@ -97,6 +121,14 @@ class MujocoKinematics:
         self._moves_body = self._joints_moving_each_body()
         self._pair_sets: dict[tuple[GeomPair, ...], _PairSet] = {}
         self.update(model.qpos0[self._qpos_adr])
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle (and deep-copy) without the resolved pairs: their mj_geomDistance outputs
+        are views of their witness buffers, which a copy would separate; the copy resolves its
+        pairs again on first use."""
+        state = self.__dict__.copy()
+        state["_pair_sets"] = {}
+        return state
 
     def _joints_moving_each_body(self) -> np.ndarray:
         """moves[b, j] = 1.0 if joint j is on the path from the world to body b."""
@@ -121,12 +153,12 @@ class MujocoKinematics:
 
     @property
     def q(self) -> np.ndarray:
-        return self._data.qpos[self._qpos_adr]  # fancy indexing copies
+        return self._data.qpos[self._qpos_index].copy()
 
     def update(self, q: np.ndarray) -> None:
         if np.shape(q) != (self.nv,):
             raise ValueError(f"q must have shape ({self.nv},), got {np.shape(q)}")
-        self._data.qpos[self._qpos_adr] = q
+        self._data.qpos[self._qpos_index] = q
         mujoco.mj_kinematics(self._model, self._data)
         mujoco.mj_comPos(self._model, self._data)
 
@@ -143,20 +175,39 @@ class MujocoKinematics:
         )
         return jac if self._dof_order is None else jac[:, self._dof_order]
 
+    def write_site_jacobian(self, name: str, rows: slice, out: np.ndarray) -> None:
+        if self._dof_order is not None or rows not in (_LINEAR, _ANGULAR):
+            out[...] = self.site_jacobian(name)[rows]
+            return
+        site = lookup("site", name, self._site_ids)
+        if rows == _LINEAR:  # mj_jac fills each part on its own: the same numbers
+            mujoco.mj_jacSite(self._model, self._data, out, None, site)
+        else:
+            mujoco.mj_jacSite(self._model, self._data, None, out, site)
+
     def distances(self, pairs: Sequence[GeomPair]) -> PairDistances:
+        k = len(self._pair_set(pairs).geoms)
+        distance, jacobian = np.empty(k), np.empty((k, self.nv))
+        self.write_distances(pairs, distance, jacobian)
+        return PairDistances(distance, jacobian)
+
+    def write_distances(
+        self, pairs: Sequence[GeomPair], distance: np.ndarray, jacobian: np.ndarray
+    ) -> None:
         pair_set = self._pair_set(pairs)
         model, data = self._model, self._data
-        distance = np.array(
-            [
-                mujoco.mj_geomDistance(model, data, g1, g2, MAX_DISTANCE, fromto)
-                for g1, g2, fromto in pair_set.queries
-            ]
-        )
-        gap = pair_set.point2 - pair_set.point1
-        gap_norm = np.sqrt(np.einsum("ij,ij->i", gap, gap))
+        distance[:] = [
+            mujoco.mj_geomDistance(model, data, g1, g2, MAX_DISTANCE, fromto)
+            for g1, g2, fromto in pair_set.queries
+        ]
+        gap, gap_norm, scale = pair_set.gap, pair_set.gap_norm, pair_set.scale
+        np.subtract(pair_set.point2, pair_set.point1, out=gap)
+        np.sqrt(np.einsum("ij,ij->i", gap, gap), out=gap_norm)
         # p2 - p1 points away from geom 1 when apart and into it when overlapping.
-        normal = gap / np.copysign(np.maximum(gap_norm, _MIN_WITNESS_GAP), distance)[:, None]
-        undefined = gap_norm <= _MIN_WITNESS_GAP
+        np.copysign(np.maximum(gap_norm, _MIN_WITNESS_GAP, out=scale), distance, out=scale)
+        normal = pair_set.normal
+        np.divide(gap, scale[:, None], out=normal)
+        undefined = np.less_equal(gap_norm, _MIN_WITNESS_GAP, out=pair_set.undefined)
         if undefined.any():  # touching: fall back to the line between the geom centres
             centres = data.geom_xpos[pair_set.geoms[undefined]]
             centre_gap = centres[:, 1] - centres[:, 0]
@@ -167,20 +218,17 @@ class MujocoKinematics:
         # (p - c) x n as one product: the outer products (p - c)_j n_k of all witness points
         # contracted with the Levi-Civita symbol in a single matrix product (two nonzero
         # terms per component, so the result is exactly the component-wise cross product).
-        k = len(distance)
-        outer, arm, com = pair_set.outer, pair_set.arm, pair_set.com
+        arm, com = pair_set.arm, pair_set.com
         np.take(data.subtree_com, pair_set.root, axis=0, out=com)
         np.subtract(pair_set.witness, com, out=arm)
-        np.multiply(arm[:, :, :, None], normal[:, None, None, :], out=outer)
-        lever = pair_set.lever
-        lever[:, :, :3] = (outer.reshape(2 * k, 9) @ _LEVI_CIVITA_JK_I).reshape(k, 2, 3)
-        lever[:, :, 3:] = normal[:, None]
+        np.multiply(arm[:, :, :, None], normal[:, None, None, :], out=pair_set.outer)
+        np.matmul(pair_set.outer_flat, _LEVI_CIVITA_JK_I, out=pair_set.lever_cross)
+        pair_set.lever[:, 1, 3:] = normal
         motion = data.cdof if self._dof_order is None else data.cdof[self._dof_order]
         # n . J(p2) - n . J(p1), each side zero where no joint moves its geom.
-        sides = pair_set.side_rates
-        np.multiply((lever.reshape(2 * k, 6) @ motion.T).reshape(k, 2, -1),
-                    pair_set.signed_moves, out=sides)  # fmt: skip
-        return PairDistances(distance, sides[:, 0] + sides[:, 1])
+        np.matmul(pair_set.lever_flat, motion.T, out=pair_set.rates_flat)
+        sides = np.multiply(pair_set.rates, pair_set.signed_moves, out=pair_set.side_rates)
+        np.add(sides[:, 0], sides[:, 1], out=jacobian)
 
     def _pair_set(self, pairs: Sequence[GeomPair]) -> _PairSet:
         try:
@@ -200,21 +248,25 @@ class MujocoKinematics:
             [[lookup("geom", name, self._geom_ids) for name in pair] for pair in pairs]
         )
         bodies = model.geom_bodyid[geoms]
-        witness = np.zeros((len(pairs), 2, 3))
-        fromto = witness.reshape(len(pairs), 6)  # a view: mj_geomDistance fills witness
+        k, nv = len(pairs), len(self._joints)
+        witness = np.zeros((k, 2, 3))
+        fromto = witness.reshape(k, 6)  # a view: mj_geomDistance fills witness
         return _PairSet(
             geoms=geoms,
             witness=witness,
-            point1=witness[:, 0],
-            point2=witness[:, 1],
             queries=[(int(a), int(b), row) for (a, b), row in zip(geoms, fromto, strict=True)],
             root=model.body_rootid[bodies],
             signed_moves=np.stack(
                 (-self._moves_body[bodies[:, 0]], self._moves_body[bodies[:, 1]]), axis=1
             ),
-            lever=np.zeros((len(pairs), 2, 6)),
-            outer=np.zeros((len(pairs), 2, 3, 3)),
-            arm=np.zeros((len(pairs), 2, 3)),
-            com=np.zeros((len(pairs), 2, 3)),
-            side_rates=np.zeros((len(pairs), 2, len(self._joints))),
+            gap=np.zeros((k, 3)),
+            gap_norm=np.zeros(k),
+            scale=np.zeros(k),
+            undefined=np.zeros(k, dtype=bool),
+            lever=np.zeros((k, 2, 6)),
+            outer=np.zeros((k, 2, 3, 3)),
+            arm=np.zeros((k, 2, 3)),
+            com=np.zeros((k, 2, 3)),
+            rates=np.zeros((k, 2, nv)),
+            side_rates=np.zeros((k, 2, nv)),
         )

@@ -40,8 +40,22 @@ class CollisionLimit(Limit):
         self.min_distance = float(min_distance)
         self.soft = soft
         self._upper = np.full(len(self.pairs), np.inf)
+        self._distance = np.zeros(len(self.pairs))
+        """Work buffer: the pairs' signed distances [m]."""
 
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
-        distance, jacobian = kinematics.distances(self.pairs)
-        lower = (self.min_distance - distance) / self.horizon
-        return Constraint(jacobian, lower, self._upper, self.soft)
+        k = len(self.pairs)
+        G, lower = np.empty((k, kinematics.nv)), np.empty(k)
+        self.write_rows(kinematics, G, lower, np.empty(k))
+        return Constraint(G, lower, self._upper, self.soft)
+
+    def row_layout(self) -> tuple[int, bool]:
+        return len(self.pairs), self.soft
+
+    def write_rows(
+        self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray, upper: np.ndarray
+    ) -> None:
+        kinematics.write_distances(self.pairs, self._distance, G)
+        np.divide(np.subtract(self.min_distance, self._distance, out=lower), self.horizon,
+                  out=lower)  # fmt: skip
+        upper[:] = self._upper

@@ -36,9 +36,24 @@ def check_horizon(horizon: float) -> float:
 
 
 class Limit(abc.ABC):
-    """A constraint of the QP, evaluated at the kinematics' current configuration."""
+    """A constraint of the QP, evaluated at the kinematics' current configuration.
+
+    Rows whose layout is known ahead (:meth:`row_layout`) are written straight into the QP's
+    row buffers (:meth:`write_rows`); any other limit is evaluated and copied there.
+    """
 
     @abc.abstractmethod
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
         """This limit's rows or box at the configuration of the last ``kinematics.update``."""
         raise NotImplementedError
+
+    def row_layout(self) -> tuple[int, bool] | None:
+        """(rows, soft) of a row limit written by :meth:`write_rows`, or None where only
+        :meth:`compute_constraint` tells (the default, and every box)."""
+        return None
+
+    def write_rows(
+        self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray, upper: np.ndarray
+    ) -> None:
+        """:meth:`compute_constraint`'s rows written into ``G`` (rows, nv) and the bounds."""
+        G[...], lower[...], upper[...], _ = self.compute_constraint(kinematics)

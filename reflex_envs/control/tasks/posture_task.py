@@ -58,6 +58,9 @@ class PostureTask(Task):
             raise ValueError(f"a posture must be a finite vector, got {posture}")
         self._posture = values.copy()
 
+    def residual_size(self, nv: int) -> int:
+        return nv
+
     def compute_residual(self, kinematics: Kinematics) -> Residual:
         nv = kinematics.nv
         if self._weights.size not in (1, nv):

@@ -66,14 +66,29 @@ class SiteVelocityTask(Task):
         return kinematics.site_jacobian(self.site)[self.rows]
 
     def compute_residual(self, kinematics: Kinematics) -> Residual:
+        nv = kinematics.nv
         if self._weight == 0.0:  # switched off: skip the Jacobian
-            return _switched_off(kinematics.nv)
+            return _switched_off(nv)
+        A, b = np.empty((3, nv)), np.empty(3)
+        self.write_residual(kinematics, A, b)
+        return Residual(A, b)
+
+    def residual_size(self, nv: int) -> int:
+        return 0 if self._weight == 0.0 else 3
+
+    def write_residual(self, kinematics: Kinematics, A: np.ndarray, b: np.ndarray) -> None:
+        if self._weight == 0.0:
+            return
+        if type(self).compute_jacobian is SiteVelocityTask.compute_jacobian:
+            kinematics.write_site_jacobian(self.site, self.rows, A)
+        else:  # a subclass's own Jacobian
+            A[...] = self.compute_jacobian(kinematics)
         if self._weight == 1.0:  # unweighted: the same numbers without two products
-            return Residual(self.compute_jacobian(kinematics), self._target_world.copy())
+            b[:] = self._target_world
+            return
         root_weight = math.sqrt(self._weight)
-        return Residual(
-            root_weight * self.compute_jacobian(kinematics), root_weight * self._target_world
-        )
+        np.multiply(A, root_weight, out=A)
+        np.multiply(self._target_world, root_weight, out=b)
 
 
 def set_targets(tasks: Sequence[SiteVelocityTask], targets_world: np.ndarray) -> None:

@@ -45,12 +45,23 @@ class Task(abc.ABC):
     """A least-squares term of the QP's cost at the kinematics' current configuration.
 
     Subclasses give the residual; the QP stacks all residuals and forms ``H = 2 W^T W`` once.
+    A task that knows its row count ahead (:meth:`residual_size`) is written straight into the
+    QP's stacked rows (:meth:`write_residual`); any other is evaluated and copied there.
     """
 
     @abc.abstractmethod
     def compute_residual(self, kinematics: Kinematics) -> Residual:
         """This task's (A, b) at the configuration of the last ``kinematics.update``."""
         raise NotImplementedError
+
+    def residual_size(self, nv: int) -> int | None:
+        """Rows of the residual at the current settings, or None where only
+        :meth:`compute_residual` tells (the default)."""
+        return None
+
+    def write_residual(self, kinematics: Kinematics, A: np.ndarray, b: np.ndarray) -> None:
+        """:meth:`compute_residual` written into ``A`` (residual_size, nv) and ``b``."""
+        A[...], b[...] = self.compute_residual(kinematics)
 
     def compute_objective(self, kinematics: Kinematics) -> Objective:
         """This task's (H, c) = (2 A^T A, -2 A^T b): its contribution to the QP's cost."""
