@@ -16,7 +16,7 @@ from reflex_envs.control.reach import Reach
 from reflex_envs.control.tasks.angular_velocity_task import AngularVelocityTask
 from reflex_envs.control.tasks.linear_velocity_task import LinearVelocityTask
 from reflex_envs.control.tasks.posture_task import PostureTask
-from reflex_envs.control.tasks.site_velocity_task import clear_targets, set_targets
+from reflex_envs.control.tasks.site_velocity_task import TaskTargets
 from reflex_envs.sim.robot import ArmHand, RobotInfo
 
 
@@ -60,8 +60,9 @@ class FingertipController:
         tips = hand.fingertips
         self.linear_tasks = tuple(LinearVelocityTask(tip) for tip in tips)
         self.angular_tasks = tuple(AngularVelocityTask(tip, weight=0.0) for tip in tips)
-        self._no_twist = np.zeros((len(tips), 3))
-        self._no_twist.flags.writeable = False
+        self._linear_targets = TaskTargets(self.linear_tasks)
+        self._angular_targets = TaskTargets(self.angular_tasks)
+        self._no_weights = (0.0,) * len(tips)
         self.qp = ReflexQP(
             self.kinematics,
             [*self.linear_tasks, *self.angular_tasks, PostureTask(damping)],
@@ -92,21 +93,27 @@ class FingertipController:
         """
         m = len(self.linear_tasks)
         linear = np.asarray(linear_world, dtype=float)
-        angular = self._no_twist if angular_world is None else np.asarray(angular_world, float)
+        angular = None if angular_world is None else np.asarray(angular_world, dtype=float)
         if angular_weights is None:
-            angular_weights = (0.0,) * m
-        if linear.shape != (m, 3) or angular.shape != (m, 3) or len(angular_weights) != m:
+            angular_weights = self._no_weights
+        if (
+            linear.shape != (m, 3)
+            or (angular is not None and angular.shape != (m, 3))
+            or len(angular_weights) != m
+        ):
+            shape = (m, 3) if angular is None else angular.shape
             raise ValueError(
                 f"track needs ({m}, 3) velocities and {m} angular weights (one per fingertip), "
-                f"got {linear.shape}, {angular.shape} and {len(angular_weights)}"
+                f"got {linear.shape}, {shape} and {len(angular_weights)}"
             )
-        set_targets(self.linear_tasks, linear)
-        if angular_world is None:
-            clear_targets(self.angular_tasks)
+        self._linear_targets.set(linear)
+        if angular is None:
+            self._angular_targets.clear()
         else:
-            set_targets(self.angular_tasks, angular)
+            self._angular_targets.set(angular)
         for task, weight in zip(self.angular_tasks, angular_weights, strict=True):
-            task.weight = weight
+            if weight != task.weight:  # an equal weight is valid and changes nothing
+                task.weight = weight
         return self.qp.solve(q)
 
     def reach_step(

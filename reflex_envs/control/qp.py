@@ -121,6 +121,8 @@ class _Buffers:
         self.x_upper[:] = np.inf
         self.P_joints, self.c_joints = self.P[:nv, :nv], self.c[:nv]
         self.x_lower_joints, self.x_upper_joints = self.x_lower[:nv], self.x_upper[:nv]
+        self.box_work = (np.zeros(nv), np.zeros(nv))
+        """Work arrays for each written box after the first."""
         stops = np.cumsum([size for size, _ in layout], dtype=int)
         self.rows = [
             (self.G[start:stop, :nv], self.row_lower[start:stop], self.row_upper[start:stop])
@@ -138,11 +140,14 @@ class _Stack:
 
     def __init__(self, nv: int, sizes: tuple[int, ...]):
         self.A, self.b = np.zeros((sum(sizes), nv)), np.zeros(sum(sizes))
+        self.A_T = self.A.T
         stops = np.cumsum(sizes, dtype=int)
         self.tasks = [
             (self.A[start:stop], self.b[start:stop])
             for start, stop in zip((0, *stops[:-1]), stops, strict=True)
         ]
+        self.filled = [i for i, size in enumerate(sizes) if size]
+        """Indices of the tasks with rows (a switched-off task writes nothing)."""
         self.gram, self.moment = np.zeros((nv, nv)), np.zeros(nv)
 
 
@@ -160,16 +165,31 @@ def _check_soft_rows(b: _Buffers) -> None:
             raise ValueError("soft rows must be lower bounds only (upper = inf)")
 
 
-def _intersect_boxes(boxes: Sequence[Constraint], lower: np.ndarray, upper: np.ndarray) -> None:
-    """Intersect boxes in order into lower and upper, clipping each into the ones before it
-    (lower <= upper); no box leaves them unbounded."""
+def _intersect_boxes(
+    kinematics: Kinematics,
+    boxes: Sequence[Limit | Constraint],
+    lower: np.ndarray,
+    upper: np.ndarray,
+    work: tuple[np.ndarray, np.ndarray],
+) -> None:
+    """Intersect boxes (computed, or limits that write theirs) in order into lower and upper,
+    clipping each into the ones before it (lower <= upper); no box leaves them unbounded."""
     if not boxes:
         lower[:], upper[:] = -np.inf, np.inf
         return
-    lower[:], upper[:] = boxes[0].lower, boxes[0].upper
-    for box in boxes[1:]:
-        np.minimum(np.maximum(box.lower, lower, out=lower), upper, out=lower)
-        np.maximum(np.minimum(box.upper, upper, out=upper), lower, out=upper)
+    first, *rest = boxes
+    if isinstance(first, Limit):
+        first.write_box(kinematics, lower, upper)
+    else:
+        lower[:], upper[:] = first.lower, first.upper
+    for box in rest:
+        if isinstance(box, Limit):
+            box.write_box(kinematics, *work)
+            box_lower, box_upper = work
+        else:
+            box_lower, box_upper = box.lower, box.upper
+        np.minimum(np.maximum(box_lower, lower, out=lower), upper, out=lower)
+        np.maximum(np.minimum(box_upper, upper, out=upper), lower, out=upper)
 
 
 class ReflexQP:
@@ -286,10 +306,13 @@ class ReflexQP:
         kinematics = self.kinematics
         nv = kinematics.nv
         stack = self._stack_for(kinematics)
-        boxes: list[Constraint] = []
+        boxes: list[Limit | Constraint] = []
         rows: list[Limit | Constraint] = []
         layout: list[tuple[int, bool]] = []
         for limit in self.limits:
+            if limit.writes_box:
+                boxes.append(limit)
+                continue
             row_layout = limit.row_layout()
             if row_layout is None:
                 constraint = limit.compute_constraint(kinematics)
@@ -302,9 +325,8 @@ class ReflexQP:
                 rows.append(limit)
             layout.append(row_layout)
         b = self._buffers_for(tuple(layout), nv)
-        A = stack.A
-        np.multiply(np.matmul(A.T, A, out=stack.gram), 2.0, out=b.P_joints)
-        np.multiply(np.matmul(stack.b, A, out=stack.moment), -2.0, out=b.c_joints)
+        np.multiply(np.matmul(stack.A_T, stack.A, out=stack.gram), 2.0, out=b.P_joints)
+        np.multiply(np.matmul(stack.b, stack.A, out=stack.moment), -2.0, out=b.c_joints)
         for row, (G, lower, upper) in zip(rows, b.rows, strict=True):
             if isinstance(row, Limit):
                 row.write_rows(kinematics, G, lower, upper)
@@ -313,7 +335,7 @@ class ReflexQP:
         if b is not self._checked:
             _check_soft_rows(b)
             self._checked = b
-        _intersect_boxes(boxes, b.x_lower_joints, b.x_upper_joints)
+        _intersect_boxes(kinematics, boxes, b.x_lower_joints, b.x_upper_joints, b.box_work)
         return b
 
     def _stack_for(self, kinematics: Kinematics) -> _Stack:
@@ -328,8 +350,9 @@ class ReflexQP:
         if stack is None:
             stack = self._stacks[sizes] = _Stack(nv, sizes)
         if residuals is None:
-            for task, (A, b) in zip(self.tasks, stack.tasks, strict=True):
-                task.write_residual(kinematics, A, b)
+            tasks = self.tasks
+            for i in stack.filled:
+                tasks[i].write_residual(kinematics, *stack.tasks[i])
         else:
             for residual, (A, b) in zip(residuals, stack.tasks, strict=True):
                 A[...], b[...] = residual

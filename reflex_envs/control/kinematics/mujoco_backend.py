@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from itertools import starmap
 from typing import Any
 
 import mujoco
@@ -28,51 +28,69 @@ _LEVI_CIVITA_JK_I = np.ascontiguousarray(_LEVI_CIVITA.transpose(1, 2, 0).reshape
 """eps_ijk arranged as a (j k, i) matrix: (a_j b_k) @ it = a x b."""
 
 
-@dataclass
 class _PairSet:
-    """Geom pairs resolved to MuJoCo ids, with the buffers their queries fill."""
+    """Geom pairs resolved to MuJoCo ids, with the buffers their queries fill and views of
+    them (and of ``data``) made once.
 
-    geoms: np.ndarray
-    """(geom 1 id, geom 2 id) per pair, shape (k, 2)."""
-    witness: np.ndarray
-    """Witness points p1 (on geom 1), p2 (on geom 2), world frame [m], shape (k, 2, 3)."""
-    queries: list[tuple[int, int, np.ndarray]]
-    """(geom 1 id, geom 2 id, its row of fromto) per pair, ready for mj_geomDistance."""
-    root: np.ndarray
-    """Tree root body of each witness point's geom, shape (k, 2)."""
-    signed_moves: np.ndarray
-    """[-moves1, moves2], shape (k, 2, nv): moves_i[p, j] = 1.0 if joint j moves geom i of
-    pair p."""
-    gap: np.ndarray
-    """Work buffer: p2 - p1 per pair, shape (k, 3)."""
-    gap_norm: np.ndarray
-    """Work buffer: |p2 - p1| per pair, shape (k,)."""
-    scale: np.ndarray
-    """Work buffer: the signed divisor of the normal per pair, shape (k,)."""
-    undefined: np.ndarray
-    """Work buffer: whether a pair's witness gap is too small for a direction, shape (k,)."""
-    lever: np.ndarray
-    """Work buffer: [(p - c) x n, n] per witness point, shape (k, 2, 6)."""
-    outer: np.ndarray
-    """Work buffer: outer products (p - c) n^T per witness point, shape (k, 2, 3, 3)."""
-    arm: np.ndarray
-    """Work buffer: p - c per witness point, shape (k, 2, 3)."""
-    com: np.ndarray
-    """Work buffer: the tree's centre of mass c per witness point, shape (k, 2, 3)."""
-    rates: np.ndarray
-    """Work buffer: each witness point's n . J(p), shape (k, 2, nv)."""
-    side_rates: np.ndarray
-    """Work buffer: each witness point's signed n . J(p), shape (k, 2, nv)."""
+    Args:
+        model: The robot model.
+        data: Its data, whose kinematics the queries read.
+        geoms: (geom 1 id, geom 2 id) per pair, shape (k, 2).
+        moves_body: moves[b, j] = 1.0 if joint j moves body b, shape (nbody, nv).
+        dof_order: The dofs of the joints in q order, or None when they are 0 .. nv - 1.
+    """
 
-    def __post_init__(self) -> None:
-        k = len(self.geoms)
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        geoms: np.ndarray,
+        moves_body: np.ndarray,
+        dof_order: np.ndarray | None,
+    ):
+        k, nv = len(geoms), moves_body.shape[1]
+        bodies = model.geom_bodyid[geoms]
+        self.geoms = geoms
+        self.witness = np.zeros((k, 2, 3))
+        """Witness points p1 (on geom 1), p2 (on geom 2), world frame [m], shape (k, 2, 3)."""
         self.point1, self.point2 = self.witness[:, 0], self.witness[:, 1]
+        fromto = self.witness.reshape(k, 6)  # a view: mj_geomDistance fills witness
+        self.queries = [
+            (model, data, int(a), int(b), MAX_DISTANCE, row)
+            for (a, b), row in zip(geoms, fromto, strict=True)
+        ]
+        """mj_geomDistance's arguments per pair (its row of fromto last)."""
+        self.root = model.body_rootid[bodies]
+        """Tree root body of each witness point's geom, shape (k, 2)."""
+        self.signed_moves = np.stack((-moves_body[bodies[:, 0]], moves_body[bodies[:, 1]]), 1)
+        """[-moves1, moves2], shape (k, 2, nv): moves_i[p, j] = 1.0 if joint j moves geom i of
+        pair p."""
+        self.subtree_com = data.subtree_com
+        self.motion_T = data.cdof.T if dof_order is None else None
+        """MuJoCo's motion dofs, transposed (6, nv); None: gathered in q order per query."""
+        self.gap, self.gap_norm, self.scale = np.zeros((k, 3)), np.zeros(k), np.zeros(k)
+        """Work buffers: p2 - p1, its norm, and the signed divisor of the normal per pair."""
+        self.scale_column = self.scale[:, None]
+        self.undefined = np.zeros(k, dtype=bool)
+        """Work buffer: whether a pair's witness gap is too small for a direction."""
+        self.lever = np.zeros((k, 2, 6))
+        """Work buffer: [(p - c) x n, n] per witness point, shape (k, 2, 6)."""
+        self.lever_flat = self.lever.reshape(2 * k, 6)
+        self.lever_cross = self.lever_flat[:, :3]
         self.normal = self.lever[:, 0, 3:]
         """The unit normal n per pair (a view of the first witness point's lever), (k, 3)."""
-        self.lever_cross = self.lever.reshape(2 * k, 6)[:, :3]
-        self.lever_flat = self.lever.reshape(2 * k, 6)
+        self.arm = np.zeros((k, 2, 3))
+        """Work buffer: p - c per witness point, c the centre of mass of its geom's tree."""
+        self.outer = np.zeros((k, 2, 3, 3))
+        """Work buffer: outer products (p - c) n^T per witness point."""
         self.outer_flat = self.outer.reshape(2 * k, 9)
-        self.rates_flat = self.rates.reshape(2 * k, -1)
+        self.arm_column, self.normal_row = self.arm[:, :, :, None], self.normal[:, None, None, :]
+        self.rates = np.zeros((k, 2, nv))
+        """Work buffer: each witness point's n . J(p)."""
+        self.rates_flat = self.rates.reshape(2 * k, nv)
+        self.side_rates = np.zeros((k, 2, nv))
+        """Work buffer: each witness point's signed n . J(p)."""
+        self.side1, self.side2 = self.side_rates[:, 0], self.side_rates[:, 1]
 
 
 class MujocoKinematics:
@@ -120,6 +138,8 @@ class MujocoKinematics:
         self._geom_ids = {model.geom(i).name: i for i in range(model.ngeom)}
         self._moves_body = self._joints_moving_each_body()
         self._pair_sets: dict[tuple[GeomPair, ...], _PairSet] = {}
+        self._last_pairs: tuple[object, _PairSet | None] = (None, None)
+        """The pairs tuple of the latest query and its resolved set."""
         self.update(model.qpos0[self._qpos_adr])
 
     def __getstate__(self) -> dict[str, Any]:
@@ -127,7 +147,7 @@ class MujocoKinematics:
         are views of their witness buffers, which a copy would separate; the copy resolves its
         pairs again on first use."""
         state = self.__dict__.copy()
-        state["_pair_sets"] = {}
+        state["_pair_sets"], state["_last_pairs"] = {}, (None, None)
         return state
 
     def _joints_moving_each_body(self) -> np.ndarray:
@@ -195,21 +215,16 @@ class MujocoKinematics:
         self, pairs: Sequence[GeomPair], distance: np.ndarray, jacobian: np.ndarray
     ) -> None:
         pair_set = self._pair_set(pairs)
-        model, data = self._model, self._data
-        distance[:] = [
-            mujoco.mj_geomDistance(model, data, g1, g2, MAX_DISTANCE, fromto)
-            for g1, g2, fromto in pair_set.queries
-        ]
+        distance[:] = [*starmap(mujoco.mj_geomDistance, pair_set.queries)]
         gap, gap_norm, scale = pair_set.gap, pair_set.gap_norm, pair_set.scale
         np.subtract(pair_set.point2, pair_set.point1, out=gap)
         np.sqrt(np.einsum("ij,ij->i", gap, gap), out=gap_norm)
         # p2 - p1 points away from geom 1 when apart and into it when overlapping.
         np.copysign(np.maximum(gap_norm, _MIN_WITNESS_GAP, out=scale), distance, out=scale)
-        normal = pair_set.normal
-        np.divide(gap, scale[:, None], out=normal)
+        normal = np.divide(gap, pair_set.scale_column, out=pair_set.normal)
         undefined = np.less_equal(gap_norm, _MIN_WITNESS_GAP, out=pair_set.undefined)
-        if undefined.any():  # touching: fall back to the line between the geom centres
-            centres = data.geom_xpos[pair_set.geoms[undefined]]
+        if np.count_nonzero(undefined):  # touching: the line between the geom centres instead
+            centres = self._data.geom_xpos[pair_set.geoms[undefined]]
             centre_gap = centres[:, 1] - centres[:, 0]
             centre_norm = np.linalg.norm(centre_gap, axis=1, keepdims=True)
             normal[undefined] = centre_gap / np.maximum(centre_norm, _MIN_WITNESS_GAP)
@@ -218,19 +233,21 @@ class MujocoKinematics:
         # (p - c) x n as one product: the outer products (p - c)_j n_k of all witness points
         # contracted with the Levi-Civita symbol in a single matrix product (two nonzero
         # terms per component, so the result is exactly the component-wise cross product).
-        arm, com = pair_set.arm, pair_set.com
-        np.take(data.subtree_com, pair_set.root, axis=0, out=com)
-        np.subtract(pair_set.witness, com, out=arm)
-        np.multiply(arm[:, :, :, None], normal[:, None, None, :], out=pair_set.outer)
+        np.subtract(pair_set.witness, pair_set.subtree_com[pair_set.root], out=pair_set.arm)
+        np.multiply(pair_set.arm_column, pair_set.normal_row, out=pair_set.outer)
         np.matmul(pair_set.outer_flat, _LEVI_CIVITA_JK_I, out=pair_set.lever_cross)
         pair_set.lever[:, 1, 3:] = normal
-        motion = data.cdof if self._dof_order is None else data.cdof[self._dof_order]
+        motion_T = pair_set.motion_T
+        if motion_T is None:
+            motion_T = self._data.cdof[self._dof_order].T
         # n . J(p2) - n . J(p1), each side zero where no joint moves its geom.
-        np.matmul(pair_set.lever_flat, motion.T, out=pair_set.rates_flat)
-        sides = np.multiply(pair_set.rates, pair_set.signed_moves, out=pair_set.side_rates)
-        np.add(sides[:, 0], sides[:, 1], out=jacobian)
+        np.matmul(pair_set.lever_flat, motion_T, out=pair_set.rates_flat)
+        np.multiply(pair_set.rates, pair_set.signed_moves, out=pair_set.side_rates)
+        np.add(pair_set.side1, pair_set.side2, out=jacobian)
 
     def _pair_set(self, pairs: Sequence[GeomPair]) -> _PairSet:
+        if pairs is self._last_pairs[0]:  # the same sequence as last time: no hashing
+            return self._last_pairs[1]
         try:
             key = tuple(pairs)
             pair_set = self._pair_sets.get(key)
@@ -240,33 +257,12 @@ class MujocoKinematics:
         if pair_set is None:
             pair_set = self._resolve(validate_pairs(key))
             self._pair_sets[key] = pair_set
+        if key is pairs:  # a hashable tuple (immutable): recognised by identity next time
+            self._last_pairs = (pairs, pair_set)
         return pair_set
 
     def _resolve(self, pairs: tuple[GeomPair, ...]) -> _PairSet:
-        model = self._model
         geoms = np.array(
             [[lookup("geom", name, self._geom_ids) for name in pair] for pair in pairs]
         )
-        bodies = model.geom_bodyid[geoms]
-        k, nv = len(pairs), len(self._joints)
-        witness = np.zeros((k, 2, 3))
-        fromto = witness.reshape(k, 6)  # a view: mj_geomDistance fills witness
-        return _PairSet(
-            geoms=geoms,
-            witness=witness,
-            queries=[(int(a), int(b), row) for (a, b), row in zip(geoms, fromto, strict=True)],
-            root=model.body_rootid[bodies],
-            signed_moves=np.stack(
-                (-self._moves_body[bodies[:, 0]], self._moves_body[bodies[:, 1]]), axis=1
-            ),
-            gap=np.zeros((k, 3)),
-            gap_norm=np.zeros(k),
-            scale=np.zeros(k),
-            undefined=np.zeros(k, dtype=bool),
-            lever=np.zeros((k, 2, 6)),
-            outer=np.zeros((k, 2, 3, 3)),
-            arm=np.zeros((k, 2, 3)),
-            com=np.zeros((k, 2, 3)),
-            rates=np.zeros((k, 2, nv)),
-            side_rates=np.zeros((k, 2, nv)),
-        )
+        return _PairSet(self._model, self._data, geoms, self._moves_body, self._dof_order)

@@ -22,6 +22,8 @@ class JointPositionLimit(Limit):
         horizon: Planning horizon H [s], > 0.
     """
 
+    writes_box = True
+
     def __init__(self, q_min: np.ndarray, q_max: np.ndarray, horizon: float):
         lower = np.array(q_min, dtype=float)
         upper = np.array(q_max, dtype=float)
@@ -39,7 +41,13 @@ class JointPositionLimit(Limit):
         return cls(robot.q_min, robot.q_max, horizon)
 
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
+        lower, upper = np.empty(self.q_min.shape), np.empty(self.q_max.shape)
+        self.write_box(kinematics, lower, upper)
+        return Constraint(None, lower, upper)
+
+    def write_box(self, kinematics: Kinematics, lower: np.ndarray, upper: np.ndarray) -> None:
         q = kinematics.q
         if q.shape != self.q_min.shape:
             raise ValueError(f"{self.q_min.size} position limits for {q.size} joints")
-        return Constraint(None, (self.q_min - q) / self.horizon, (self.q_max - q) / self.horizon)
+        np.divide(np.subtract(self.q_min, q, out=lower), self.horizon, out=lower)
+        np.divide(np.subtract(self.q_max, q, out=upper), self.horizon, out=upper)

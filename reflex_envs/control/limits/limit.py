@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import abc
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -39,8 +39,12 @@ class Limit(abc.ABC):
     """A constraint of the QP, evaluated at the kinematics' current configuration.
 
     Rows whose layout is known ahead (:meth:`row_layout`) are written straight into the QP's
-    row buffers (:meth:`write_rows`); any other limit is evaluated and copied there.
+    row buffers (:meth:`write_rows`), boxes of limits with :attr:`writes_box` into its box
+    buffers (:meth:`write_box`); any other limit is evaluated and copied there.
     """
+
+    writes_box: ClassVar[bool] = False
+    """Whether this limit is a box that :meth:`write_box` writes in place."""
 
     @abc.abstractmethod
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
@@ -51,6 +55,10 @@ class Limit(abc.ABC):
         """(rows, soft) of a row limit written by :meth:`write_rows`, or None where only
         :meth:`compute_constraint` tells (the default, and every box)."""
         return None
+
+    def write_box(self, kinematics: Kinematics, lower: np.ndarray, upper: np.ndarray) -> None:
+        """:meth:`compute_constraint`'s box written into ``lower`` and ``upper`` (nv,)."""
+        _, lower[...], upper[...], _ = self.compute_constraint(kinematics)
 
     def write_rows(
         self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray, upper: np.ndarray

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -39,6 +40,8 @@ class SiteVelocityTask(Task):
         self.site = site
         self._weight = check_weight(weight)
         self._target_world = np.zeros(3)
+        self._own_jacobian = type(self).compute_jacobian is not SiteVelocityTask.compute_jacobian
+        """Whether a subclass gives its own Jacobian (else the kinematics writes it in place)."""
 
     @property
     def weight(self) -> float:
@@ -79,10 +82,10 @@ class SiteVelocityTask(Task):
     def write_residual(self, kinematics: Kinematics, A: np.ndarray, b: np.ndarray) -> None:
         if self._weight == 0.0:
             return
-        if type(self).compute_jacobian is SiteVelocityTask.compute_jacobian:
-            kinematics.write_site_jacobian(self.site, self.rows, A)
-        else:  # a subclass's own Jacobian
+        if self._own_jacobian:
             A[...] = self.compute_jacobian(kinematics)
+        else:
+            kinematics.write_site_jacobian(self.site, self.rows, A)
         if self._weight == 1.0:  # unweighted: the same numbers without two products
             b[:] = self._target_world
             return
@@ -91,23 +94,42 @@ class SiteVelocityTask(Task):
         np.multiply(self._target_world, root_weight, out=b)
 
 
-def set_targets(tasks: Sequence[SiteVelocityTask], targets_world: np.ndarray) -> None:
-    """``tasks[i].set_target(targets_world[i])`` for every task, checked once for all.
+class TaskTargets:
+    """The targets of several site velocity tasks as the rows of one (k, 3) array, world frame,
+    so that one checked copy sets them all.
 
     Args:
-        tasks: Site velocity tasks.
-        targets_world: Their velocities, world frame, shape (len(tasks), 3).
+        tasks: The site velocity tasks; their targets keep their current values.
     """
-    targets = np.asarray(targets_world, dtype=float)
-    if targets.shape != (len(tasks), 3) or not np.isfinite(targets).all():
-        raise ValueError(
-            f"velocity targets must be {len(tasks)} x 3 finite numbers, got {targets_world}"
-        )
-    for task, target in zip(tasks, targets, strict=True):
-        task._target_world[:] = target
 
+    def __init__(self, tasks: Sequence[SiteVelocityTask]):
+        self.tasks = tuple(tasks)
+        self._bind()
 
-def clear_targets(tasks: Sequence[SiteVelocityTask]) -> None:
-    """Set every task's target to zero velocity (no check needed)."""
-    for task in tasks:
-        task._target_world.fill(0.0)
+    def _bind(self) -> None:
+        """Make each task's target a row of one array (again after a copy separated them)."""
+        self._rows = np.array([task._target_world for task in self.tasks]).reshape(-1, 3)
+        for task, row in zip(self.tasks, self._rows, strict=True):
+            task._target_world = row
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind()
+
+    def set(self, targets_world: np.ndarray) -> None:
+        """``tasks[i].set_target(targets_world[i])`` for every task, checked once for all.
+
+        Args:
+            targets_world: The velocities, world frame, shape (len(tasks), 3).
+        """
+        targets = np.asarray(targets_world, dtype=float)
+        if targets.shape != self._rows.shape or not np.isfinite(targets).all():
+            raise ValueError(
+                f"velocity targets must be {len(self.tasks)} x 3 finite numbers, got "
+                f"{targets_world}"
+            )
+        self._rows[:] = targets
+
+    def clear(self) -> None:
+        """Set every task's target to zero velocity."""
+        self._rows.fill(0.0)
