@@ -255,11 +255,12 @@ class ReflexQP:
         self._assemble()
 
     def __getstate__(self) -> dict[str, Any]:
-        """Pickle (and deep-copy) without piqp's solver, which cannot be pickled: the next
-        :meth:`solve` sets it up again from the buffers (piqp 0.7 keeps no warm start, so the
-        copy solves exactly as the original)."""
+        """Pickle (and deep-copy) without piqp's solver, which cannot be pickled, and without
+        the buffers, whose views a copy would separate: the next :meth:`solve` builds them and
+        sets the solver up again (piqp 0.7 keeps no warm start, so the copy solves exactly as
+        the original)."""
         state = self.__dict__.copy()
-        state["_piqp"] = None
+        state.update(_piqp=None, _buffers=None, _checked=None, _stacks={})
         return state
 
     def build(self, q: np.ndarray) -> QPProblem:
@@ -386,7 +387,8 @@ class ReflexQP:
             solver.setup(b.P, b.c, None, None, G, h_l, h_u, b.x_lower, b.x_upper)
             self._piqp = solver
         else:
-            self._piqp.update(P=b.P, c=b.c, G=G, h_l=h_l, h_u=h_u, x_l=b.x_lower, x_u=b.x_upper)
+            # positional (P, c, A, b, G, h_l, h_u, x_l, x_u): cheaper than keywords
+            self._piqp.update(b.P, b.c, None, None, G, h_l, h_u, b.x_lower, b.x_upper)
         status = self._piqp.solve()
         name = _STATUS_NAMES.get(status)
         if name is None:

@@ -70,21 +70,25 @@ class _PairSet:
         """MuJoCo's motion dofs, transposed (6, nv); None: gathered in q order per query."""
         self.gap, self.gap_norm, self.scale = np.zeros((k, 3)), np.zeros(k), np.zeros(k)
         """Work buffers: p2 - p1, its norm, and the signed divisor of the normal per pair."""
-        self.scale_column = self.scale[:, None]
+        self.gap_row, self.scale_column = self.gap[:, None], self.scale[:, None, None]
         self.undefined = np.zeros(k, dtype=bool)
         """Work buffer: whether a pair's witness gap is too small for a direction."""
         self.lever = np.zeros((k, 2, 6))
         """Work buffer: [(p - c) x n, n] per witness point, shape (k, 2, 6)."""
         self.lever_flat = self.lever.reshape(2 * k, 6)
         self.lever_cross = self.lever_flat[:, :3]
+        self.lever_normals = self.lever[:, :, 3:]
+        """Each witness point's copy of its pair's unit normal n, (k, 2, 3)."""
         self.normal = self.lever[:, 0, 3:]
         """The unit normal n per pair (a view of the first witness point's lever), (k, 3)."""
         self.arm = np.zeros((k, 2, 3))
         """Work buffer: p - c per witness point, c the centre of mass of its geom's tree."""
-        self.outer = np.zeros((k, 2, 3, 3))
+        self.outer = np.zeros((2 * k, 3, 3))
         """Work buffer: outer products (p - c) n^T per witness point."""
         self.outer_flat = self.outer.reshape(2 * k, 9)
-        self.arm_column, self.normal_row = self.arm[:, :, :, None], self.normal[:, None, None, :]
+        # p - c as columns times each witness point's n (the lever's copy) as rows: (2k, 3, 3)
+        self.arm_column = self.arm.reshape(2 * k, 3)[:, :, None]
+        self.normal_row = self.lever_flat[:, None, 3:]
         self.rates = np.zeros((k, 2, nv))
         """Work buffer: each witness point's n . J(p)."""
         self.rates_flat = self.rates.reshape(2 * k, nv)
@@ -221,13 +225,16 @@ class MujocoKinematics:
         np.sqrt(np.einsum("ij,ij->i", gap, gap), out=gap_norm)
         # p2 - p1 points away from geom 1 when apart and into it when overlapping.
         np.copysign(np.maximum(gap_norm, _MIN_WITNESS_GAP, out=scale), distance, out=scale)
-        normal = np.divide(gap, pair_set.scale_column, out=pair_set.normal)
+        # n into both witness points' levers at once (each pair's n twice)
+        np.divide(pair_set.gap_row, pair_set.scale_column, out=pair_set.lever_normals)
         undefined = np.less_equal(gap_norm, _MIN_WITNESS_GAP, out=pair_set.undefined)
+        normal = pair_set.normal
         if np.count_nonzero(undefined):  # touching: the line between the geom centres instead
             centres = self._data.geom_xpos[pair_set.geoms[undefined]]
             centre_gap = centres[:, 1] - centres[:, 0]
             centre_norm = np.linalg.norm(centre_gap, axis=1, keepdims=True)
             normal[undefined] = centre_gap / np.maximum(centre_norm, _MIN_WITNESS_GAP)
+            pair_set.lever[:, 1, 3:] = normal
         # MuJoCo's motion dofs (w_j, v_j) at the tree's centre of mass c (as in mj_jac):
         # n . J(p)[:, j] = n . (v_j + w_j x (p - c)) = [(p - c) x n, n] . [w_j, v_j].
         # (p - c) x n as one product: the outer products (p - c)_j n_k of all witness points
@@ -236,7 +243,6 @@ class MujocoKinematics:
         np.subtract(pair_set.witness, pair_set.subtree_com[pair_set.root], out=pair_set.arm)
         np.multiply(pair_set.arm_column, pair_set.normal_row, out=pair_set.outer)
         np.matmul(pair_set.outer_flat, _LEVI_CIVITA_JK_I, out=pair_set.lever_cross)
-        pair_set.lever[:, 1, 3:] = normal
         motion_T = pair_set.motion_T
         if motion_T is None:
             motion_T = self._data.cdof[self._dof_order].T
