@@ -210,7 +210,10 @@ class ReflexQP:
 
     Building the problem (:meth:`build`) is separate from solving it (:meth:`solve`). The
     constructor evaluates everything once at the kinematics' current configuration, so bad
-    site or geom names raise a ValueError here.
+    site or geom names raise a ValueError here. Every step writes the problem into buffers
+    allocated once: the shipped tasks and limits write their rows there in place
+    (:meth:`Task.write_residual`, :meth:`Limit.write_rows`, :meth:`Limit.write_box`), any
+    other is evaluated and copied in, the same numbers either way.
     """
 
     def __init__(
@@ -347,6 +350,10 @@ class ReflexQP:
         if None in sizes:  # a task that tells its rows only by evaluating it
             residuals = [task.compute_residual(kinematics) for task in self.tasks]
             sizes = tuple([len(residual.b) for residual in residuals])
+            for A, b in residuals:
+                if A.shape != (len(b), nv):
+                    raise ValueError(f"a task residual of shape {A.shape} does not fit {nv} "
+                                     f"joints and {len(b)} targets")  # fmt: skip
         stack = self._stacks.get(sizes)
         if stack is None:
             stack = self._stacks[sizes] = _Stack(nv, sizes)
