@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -39,6 +40,8 @@ class SiteVelocityTask(Task):
         self.site = site
         self._weight = check_weight(weight)
         self._target_world = np.zeros(3)
+        self._own_jacobian = type(self).compute_jacobian is not SiteVelocityTask.compute_jacobian
+        """Whether a subclass gives its own Jacobian (else the kinematics writes it in place)."""
 
     @property
     def weight(self) -> float:
@@ -66,33 +69,67 @@ class SiteVelocityTask(Task):
         return kinematics.site_jacobian(self.site)[self.rows]
 
     def compute_residual(self, kinematics: Kinematics) -> Residual:
+        nv = kinematics.nv
         if self._weight == 0.0:  # switched off: skip the Jacobian
-            return _switched_off(kinematics.nv)
+            return _switched_off(nv)
+        A, b = np.empty((3, nv)), np.empty(3)
+        self.write_residual(kinematics, A, b)
+        return Residual(A, b)
+
+    def residual_size(self, nv: int) -> int:
+        return 0 if self._weight == 0.0 else 3
+
+    def write_residual(self, kinematics: Kinematics, A: np.ndarray, b: np.ndarray) -> None:
+        if self._weight == 0.0:
+            return
+        if self._own_jacobian:
+            A[...] = self.compute_jacobian(kinematics)
+        else:
+            kinematics.write_site_jacobian(self.site, self.rows, A)
         if self._weight == 1.0:  # unweighted: the same numbers without two products
-            return Residual(self.compute_jacobian(kinematics), self._target_world.copy())
+            b[:] = self._target_world
+            return
         root_weight = math.sqrt(self._weight)
-        return Residual(
-            root_weight * self.compute_jacobian(kinematics), root_weight * self._target_world
-        )
+        np.multiply(A, root_weight, out=A)
+        np.multiply(self._target_world, root_weight, out=b)
 
 
-def set_targets(tasks: Sequence[SiteVelocityTask], targets_world: np.ndarray) -> None:
-    """``tasks[i].set_target(targets_world[i])`` for every task, checked once for all.
+class TaskTargets:
+    """The targets of several site velocity tasks as the rows of one (k, 3) array, world frame,
+    so that one checked copy sets them all.
 
     Args:
-        tasks: Site velocity tasks.
-        targets_world: Their velocities, world frame, shape (len(tasks), 3).
+        tasks: The site velocity tasks; their targets keep their current values.
     """
-    targets = np.asarray(targets_world, dtype=float)
-    if targets.shape != (len(tasks), 3) or not np.isfinite(targets).all():
-        raise ValueError(
-            f"velocity targets must be {len(tasks)} x 3 finite numbers, got {targets_world}"
-        )
-    for task, target in zip(tasks, targets, strict=True):
-        task._target_world[:] = target
 
+    def __init__(self, tasks: Sequence[SiteVelocityTask]):
+        self.tasks = tuple(tasks)
+        self._bind()
 
-def clear_targets(tasks: Sequence[SiteVelocityTask]) -> None:
-    """Set every task's target to zero velocity (no check needed)."""
-    for task in tasks:
-        task._target_world.fill(0.0)
+    def _bind(self) -> None:
+        """Make each task's target a row of one array (again after a copy separated them)."""
+        self._rows = np.array([task._target_world for task in self.tasks]).reshape(-1, 3)
+        for task, row in zip(self.tasks, self._rows, strict=True):
+            task._target_world = row
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind()
+
+    def set(self, targets_world: np.ndarray) -> None:
+        """``tasks[i].set_target(targets_world[i])`` for every task, checked once for all.
+
+        Args:
+            targets_world: The velocities, world frame, shape (len(tasks), 3).
+        """
+        targets = np.asarray(targets_world, dtype=float)
+        if targets.shape != self._rows.shape or not np.isfinite(targets).all():
+            raise ValueError(
+                f"velocity targets must be {len(self.tasks)} x 3 finite numbers, got "
+                f"{targets_world}"
+            )
+        self._rows[:] = targets
+
+    def clear(self) -> None:
+        """Set every task's target to zero velocity."""
+        self._rows.fill(0.0)
