@@ -178,6 +178,13 @@ def with_normal_push(velocity: Array, normals: Array, speed: float) -> Array:
     return velocity - speed * normals
 
 
+def reference_directions(fingertip_rot: Array, reference_local: Array) -> Array:
+    """u_i = R_i (x_{i,r} - x_i) [m], world frame, shape ``(m, 3)``: the reference points as
+    seen from the sphere centres (``reference_local`` of shape ``(3,)`` or ``(m, 3)``)."""
+    local = np.broadcast_to(reference_local, (len(fingertip_rot), 3))
+    return np.einsum("mij,mj->mi", fingertip_rot, local)
+
+
 def contact_offset_angle(
     fingertip_pos: Array, fingertip_rot: Array, contact_points: Array, reference_local: Array
 ) -> Array:
@@ -189,9 +196,7 @@ def contact_offset_angle(
         contact_points: contact points c_i [m], world frame, shape ``(m, 3)``.
         reference_local: x_{i,r} - x_i in the fingertip frame [m], shape ``(3,)`` or ``(m, 3)``.
     """
-    u = np.einsum(
-        "mij,mj->mi", fingertip_rot, np.broadcast_to(reference_local, fingertip_pos.shape)
-    )
+    u = reference_directions(fingertip_rot, reference_local)
     w = contact_points - fingertip_pos
     return np.arctan2(norm(cross(u, w)), dot(u, w))
 
@@ -212,9 +217,7 @@ def orientation_velocity(
     direction of eq. (5)'s -W [d theta / dR R^T]_vec. It is zero where theta_i is 0 or pi.
     Arguments as in :func:`contact_offset_angle`, plus ``speed`` W [rad/s].
     """
-    u = np.einsum(
-        "mij,mj->mi", fingertip_rot, np.broadcast_to(reference_local, fingertip_pos.shape)
-    )
+    u = reference_directions(fingertip_rot, reference_local)
     w = contact_points - fingertip_pos
     axis = cross(u, w)
     length = norm(axis)[:, None]

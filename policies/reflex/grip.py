@@ -16,9 +16,11 @@ sensor, one lost near or below the target may have slipped off). The hold target
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
+from policies.reflex.modes import as_lists
 from policies.reflex.params import ReflexParams
 
 
@@ -54,15 +56,16 @@ class HoldForce:
         raised = max(p.squeeze_force, p.squeeze_detect_margin * self.edge_force)
         return min(p.squeeze_force_max, raised)
 
-    def update(self, sensed: np.ndarray, force: np.ndarray) -> float:
+    def update(self, sensed: np.ndarray | Sequence[bool], force: np.ndarray | list) -> float:
         """Advance by one sample and return :attr:`target` [N].
 
         Args:
-            sensed: Whether each fingertip senses a contact in this sample, bool (m,).
+            sensed: Whether each fingertip senses a contact in this sample, bool (m,) (an array,
+                a list or a tuple).
             force: Sensed normal force per fingertip [N], (m,).
         """
         p = self.params
-        for i, (now, f) in enumerate(zip(sensed.tolist(), force.tolist(), strict=True)):
+        for i, (now, f) in enumerate(zip(as_lists(sensed), as_lists(force), strict=True)):
             if now:
                 if self._off[i] > 0:
                     self._on[i] = 0

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -40,6 +40,22 @@ OBSERVATION_KEYS = (
 """The observation entries the policy reads (proprioception and the tactile reading)."""
 
 
+class Reading(NamedTuple):
+    """One observation's :data:`OBSERVATION_KEYS` entries as the policy's per-step math reads
+    them: float64 arrays for the QP and MuJoCo, Python floats (m rows) for the rest."""
+
+    qpos: np.ndarray
+    """Joint positions [rad], (n_joints,)."""
+    fingertip_pos: list[list[float]]
+    fingertip_quat: np.ndarray
+    """(m, 4), wxyz."""
+    tactile_prob: list[float]
+    tactile_point: list[list[float]]
+    tactile_force: list[list[float]]
+    contact_point: list[list[float]]
+    contact_normal: list[list[float]]
+
+
 @dataclass(frozen=True)
 class PolicyHand:
     """One arm-hand as the policy sees it (SI units; arrays follow the controller's joints)."""
@@ -65,6 +81,29 @@ class PolicyHand:
     @property
     def n_joints(self) -> int:
         return len(self.v_max)
+
+    def read(self, flat: np.ndarray) -> Reading:
+        """The :class:`Reading` of one observation given as its entries concatenated in
+        :data:`OBSERVATION_KEYS` order (:meth:`ObservationCheck.flat`)."""
+        n, m = self.n_joints, self.n_fingertips
+        values = flat.tolist()
+        quat = n + 3 * m
+        prob = quat + 4 * m
+        rows = prob + m  # four entries of m rows of 3 from here
+
+        def rows_at(start: int) -> list[list[float]]:
+            return [values[i : i + 3] for i in range(start, start + 3 * m, 3)]
+
+        return Reading(
+            flat[:n],
+            rows_at(n),
+            flat[quat:prob].reshape(m, 4),
+            values[prob:rows],
+            rows_at(rows),
+            rows_at(rows + 3 * m),
+            rows_at(rows + 6 * m),
+            rows_at(rows + 9 * m),
+        )
 
     @classmethod
     def of(

@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
 from enum import Enum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,21 +32,25 @@ class Mode(str, Enum):
     """The lift has been requested; it stays requested until the episode ends."""
 
 
-@dataclass(frozen=True)
-class ModeDecision:
-    """One step's mode and the contacts it acts on (world frame)."""
+class ModeDecision(NamedTuple):
+    """One step's mode and the contacts it acts on (world frame).
+
+    The per-fingertip values are kept as Python tuples (the policy's per-step math on two or
+    three fingertips is plain Python floats); :attr:`touching`, :attr:`touched`,
+    :attr:`points`, :attr:`normals` and :attr:`sensed` build them as arrays on access.
+    """
 
     mode: Mode
-    touching: np.ndarray
-    """Debounced contact per fingertip, bool (m,)."""
-    touched: np.ndarray
-    """Whether each fingertip has ever touched this episode (a normal is retained), bool (m,)."""
-    points: np.ndarray
-    """Latest sensed contact point c_i per fingertip [m], (m, 3) (zeros before any)."""
-    normals: np.ndarray
-    """Latest sensed unit contact normal n_i per fingertip (into the object), (m, 3)."""
-    sensed: np.ndarray
-    """Whether each fingertip senses a contact in this sample (before debouncing), bool (m,)."""
+    touching_flags: tuple[bool, ...]
+    """Debounced contact per fingertip (m,)."""
+    touched_flags: tuple[bool, ...]
+    """Whether each fingertip has ever touched this episode (a normal is retained) (m,)."""
+    point_rows: tuple[tuple[float, float, float], ...]
+    """Latest sensed contact point c_i per fingertip [m], m rows of 3 (zeros before any)."""
+    normal_rows: tuple[tuple[float, float, float], ...]
+    """Latest sensed unit contact normal n_i per fingertip (into the object), m rows of 3."""
+    sensed_flags: tuple[bool, ...]
+    """Whether each fingertip senses a contact in this sample (before debouncing) (m,)."""
     mean_angle: float
     """Measured mean grasp angle (1/m) sum_i phi_i [rad] of this sample (0.5 (phi_1 + phi_2) for
     two fingertips); NaN unless every fingertip senses contact in it and counts as touching,
@@ -56,6 +60,31 @@ class ModeDecision:
     normals averaged over the latest ``lift_window`` samples in which every fingertip senses
     contact; NaN until the window is full (it empties when a contact is lost) and once
     lifting."""
+
+    @property
+    def touching(self) -> np.ndarray:
+        """:attr:`touching_flags`, bool (m,)."""
+        return np.array(self.touching_flags)
+
+    @property
+    def touched(self) -> np.ndarray:
+        """:attr:`touched_flags`, bool (m,)."""
+        return np.array(self.touched_flags)
+
+    @property
+    def points(self) -> np.ndarray:
+        """:attr:`point_rows` [m], (m, 3)."""
+        return np.array(self.point_rows)
+
+    @property
+    def normals(self) -> np.ndarray:
+        """:attr:`normal_rows`, (m, 3)."""
+        return np.array(self.normal_rows)
+
+    @property
+    def sensed(self) -> np.ndarray:
+        """:attr:`sensed_flags`, bool (m,)."""
+        return np.array(self.sensed_flags)
 
 
 class ReflexModes:
@@ -98,20 +127,22 @@ class ReflexModes:
         self._off = [0] * m
         self._touching = [False] * m
         self._touched = [False] * m
-        self._points = np.zeros((m, 3))
-        self._normals = np.zeros((m, 3))
+        self._points = [(0.0, 0.0, 0.0)] * m
+        self._normals = [(0.0, 0.0, 0.0)] * m
         self._sensed = [False] * m
         self._stable_steps = 0
         self._adjust_steps = 0
         self._samples = 0
         self._window: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=self.params.lift_window)
 
-    def update(self, prob: np.ndarray, points: np.ndarray, normals: np.ndarray) -> ModeDecision:
+    def update(
+        self, prob: np.ndarray | list, points: np.ndarray | list, normals: np.ndarray | list
+    ) -> ModeDecision:
         """Advance by one sample.
 
         Args:
-            prob: Reported contact probability per fingertip, (m,).
-            points: Sensed contact points, world frame [m], (m, 3).
+            prob: Reported contact probability per fingertip, (m,) (an array or a list).
+            points: Sensed contact points, world frame [m], (m, 3) (an array or m lists of 3).
             normals: Sensed unit contact normals (into the object), world frame, (m, 3); a zero
                 normal means no contact whatever ``prob`` says.
         """
@@ -120,16 +151,17 @@ class ReflexModes:
             return self._decision(math.nan)
         self._samples += 1
         # Plain Python per fingertip: for two fingertips numpy's per-call cost dominates.
-        lengths = (normals * normals).sum(axis=1).tolist()
-        probs = prob.tolist()
+        probs, points, normals = as_lists(prob), as_lists(points), as_lists(normals)
+        # |n|^2 as numpy's row sum of n * n (the same order, from +0.0)
+        lengths = [0.0 + x * x + y * y + z * z for x, y, z in normals]
         sensed = [q > p.contact_prob and n2 > 0.25 for q, n2 in zip(probs, lengths, strict=True)]
         self._sensed = sensed
         for i, now in enumerate(sensed):
             if now:
                 self._on[i] += 1
                 self._off[i] = 0
-                self._points[i] = points[i]
-                self._normals[i] = normals[i]
+                self._points[i] = tuple(points[i])
+                self._normals[i] = tuple(normals[i])
             else:
                 self._on[i] = 0
                 self._off[i] += 1
@@ -138,6 +170,7 @@ class ReflexModes:
             self._touched[i] = self._touched[i] or self._touching[i]
         mean_angle = lift_angle = math.nan
         if all(sensed) and all(self._touching):
+            points, normals = np.array(points), np.array(normals)
             mean_angle = float(self._angles(points, normals).mean())
             lift_angle = mean_angle if p.lift_window == 1 else self._windowed_angle(points, normals)
         elif not all(self._touching):
@@ -159,11 +192,11 @@ class ReflexModes:
     def _decision(self, mean_angle: float, lift_angle: float = math.nan) -> ModeDecision:
         return ModeDecision(
             self.mode,
-            np.array(self._touching),
-            np.array(self._touched),
-            self._points.copy(),
-            self._normals.copy(),
-            np.array(self._sensed),
+            tuple(self._touching),
+            tuple(self._touched),
+            tuple(self._points),
+            tuple(self._normals),
+            tuple(self._sensed),
             mean_angle,
             lift_angle,
         )
@@ -182,3 +215,8 @@ class ReflexModes:
             return Mode.LIFTING
         self._adjust_steps += 1
         return Mode.ADJUSTING
+
+
+def as_lists(values: np.ndarray | list) -> list:
+    """``values`` as (nested) Python lists of floats: an array's ``tolist``, a list as it is."""
+    return values.tolist() if isinstance(values, np.ndarray) else values

@@ -9,6 +9,7 @@ action ``clip(qdot / v_max, -1, 1)`` with the lift flag set once the lift is req
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -16,13 +17,7 @@ import mujoco
 import numpy as np
 
 from policies.reflex.adjustment import M_CONTACT_VARIANTS, METHODS, Field
-from policies.reflex.fields import (
-    closing_velocity,
-    contact_offset_angle,
-    normal_closing_velocity,
-    orientation_velocity,
-    with_normal_push,
-)
+from policies.reflex.fields import reference_directions
 from policies.reflex.grip import HoldForce
 from policies.reflex.hand import (
     DEFAULT_FINGERTIPS,
@@ -31,12 +26,12 @@ from policies.reflex.hand import (
     default_controller,
     fingertips_in,
 )
-from policies.reflex.modes import Mode, ModeDecision, ReflexModes
+from policies.reflex.modes import Mode, ModeDecision, ReflexModes, as_lists
 from policies.reflex.params import ReflexParams
 from reflex_envs.checks import check_choice
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_interface import encode_action
-from reflex_envs.geometry.vec3 import cross, dot, norm
+from reflex_envs.geometry.vec3 import cross3, dot3, sum_rows, total
 
 __all__ = [
     "OBSERVATION_KEYS",
@@ -59,16 +54,24 @@ def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
     return rot.reshape(-1, 3, 3)
 
 
-def normal_force(force: np.ndarray, point: np.ndarray) -> np.ndarray:
+def normal_force(force: np.ndarray | list, point: np.ndarray | list) -> np.ndarray:
     """Sensed normal force [N] per fingertip, positive when pressed; 0 without a contact point.
 
     Args:
-        force: Force on each fingertip, fingertip frame [N], (m, 3).
+        force: Force on each fingertip, fingertip frame [N], (m, 3) (an array or m lists of 3).
         point: Contact point on each sphere, fingertip frame [m], (m, 3).
     """
-    length = norm(point)
-    inward = -dot(force, point)
-    return np.divide(inward, length, out=np.zeros_like(inward), where=length > 0)
+    return np.array(normal_forces(as_lists(force), as_lists(point)))
+
+
+def normal_forces(force: list, point: list) -> list[float]:
+    """:func:`normal_force` on m rows of 3 Python floats, as a list (the arithmetic of
+    ``-dot(force, point) / norm(point)``, numpy's row sums from +0.0)."""
+    out = []
+    for (fx, fy, fz), (px, py, pz) in zip(force, point, strict=True):
+        length = math.sqrt(0.0 + px * px + py * py + pz * pz)
+        out.append(-(0.0 + fx * px + fy * py + fz * pz) / length if length > 0.0 else 0.0)
+    return out
 
 
 def rolling_velocity(
@@ -87,31 +90,46 @@ def rolling_velocity(
         fingertip_rot: Orientations R_i (fingertip -> world), (m, 3, 3).
         radius: Fingertip sphere radius r [m].
     """
-    roll = cross(tangential, normals) / radius
-    flexion = fingertip_rot[:, :, 1]
-    finger_axis = fingertip_rot[:, :, 0].sum(axis=0)
+    rot = fingertip_rot.tolist()
+    roll = [
+        [x / radius for x in cross3(v, n)]
+        for v, n in zip(as_lists(tangential), as_lists(normals), strict=True)
+    ]
+    # the two matrix products stay numpy's (BLAS): their summation order is not a loop's
+    finger_axis = np.array(sum_rows([(r[0][0], r[1][0], r[2][0]) for r in rot]))
     finger_axis /= np.sqrt(finger_axis @ finger_axis)
-    own = dot(roll, flexion)[:, None] * flexion
-    return own + (roll @ finger_axis).mean() * finger_axis
+    shared = (np.array(roll) @ finger_axis).tolist()
+    hand = total(shared) / len(shared) * finger_axis
+    own = []
+    for w, r in zip(roll, rot, strict=True):
+        flexion = (r[0][1], r[1][1], r[2][1])
+        along = dot3(w, flexion)
+        own.append([along * f for f in flexion])
+    return np.array(own) + hand
 
 
 def holding_speed(
-    force: np.ndarray, params: ReflexParams, target: float | None = None
+    force: np.ndarray | list, params: ReflexParams, target: float | None = None
 ) -> np.ndarray:
     """Speed [m/s] along n_i, inward positive, that regulates each contact's normal force to
     ``target`` [N] (None: ``squeeze_force``; see :class:`~policies.reflex.grip.HoldForce`):
     ``clip(squeeze_gain (target - F_i), +-squeeze_speed_max)``."""
+    return np.array(holding_speeds(as_lists(force), params, target))
+
+
+def holding_speeds(force: list, params: ReflexParams, target: float | None = None) -> list[float]:
+    """:func:`holding_speed` of m Python floats, as a list."""
     p = params
     limit = p.squeeze_speed_max
     gain = p.squeeze_gain
     target = p.squeeze_force if target is None else target
-    return np.array([max(-limit, min(limit, gain * (target - f))) for f in force.tolist()])
+    return [max(-limit, min(limit, gain * (target - f))) for f in force]
 
 
 def closing_twists(
     decision: ModeDecision,
-    fingertip_pos: np.ndarray,
-    force: np.ndarray,
+    fingertip_pos: np.ndarray | list,
+    force: np.ndarray | list,
     params: ReflexParams,
     hold_force: float | None = None,
 ) -> np.ndarray:
@@ -120,30 +138,39 @@ def closing_twists(
     A fingertip that has never touched follows eq. (2) toward the centroid at
     ``closing_speed``; one that has touched closes along its retained normal, eq. (3), at
     ``reclosing_speed``; one that touches now holds ``hold_force`` [N] (None:
-    ``squeeze_force``) along its normal.
+    ``squeeze_force``) along its normal. Plain Python floats per fingertip, the arithmetic of
+    :func:`~policies.reflex.fields.closing_velocity` and
+    :func:`~policies.reflex.fields.normal_closing_velocity`.
 
     Args:
         decision: This step's contacts (touching, touched, retained normals).
-        fingertip_pos: Sphere centres x_i [m], (m, 3).
+        fingertip_pos: Sphere centres x_i [m], (m, 3) (an array or m lists of 3).
         force: Sensed normal force per fingertip [N], (m,).
         params: Speeds.
     """
-    linear = closing_velocity(fingertip_pos, params.closing_speed)
-    normals = decision.normals
-    if decision.touched.any():
-        reclose = normal_closing_velocity(normals, params.reclosing_speed)
-        linear = np.where(decision.touched[:, None], reclose, linear)
-    if decision.touching.any():
-        hold = holding_speed(force, params, hold_force)[:, None] * normals
-        linear = np.where(decision.touching[:, None], hold, linear)
-    return linear
+    pos = as_lists(fingertip_pos)
+    touching, touched = decision.touching_flags, decision.touched_flags
+    hold = holding_speeds(as_lists(force), params, hold_force) if any(touching) else None
+    centre = [c / len(pos) for c in sum_rows(pos)]
+    speed, reclose = params.closing_speed, params.reclosing_speed
+    linear = []
+    for i, (x, normal) in enumerate(zip(pos, decision.normal_rows, strict=True)):
+        if touching[i]:
+            linear.append([hold[i] * n for n in normal])
+        elif touched[i]:
+            linear.append([reclose * n for n in normal])
+        else:
+            to_centre = [c - xk for c, xk in zip(centre, x, strict=True)]
+            dist = math.sqrt(dot3(to_centre, to_centre))
+            linear.append([speed * (t / dist) if dist > 0.0 else speed * 0.0 for t in to_centre])
+    return np.array(linear)
 
 
 def adjusting_twists(
     decision: ModeDecision,
-    fingertip_pos: np.ndarray,
+    fingertip_pos: np.ndarray | list,
     fingertip_rot: np.ndarray,
-    force: np.ndarray,
+    force: np.ndarray | list,
     reference_local: np.ndarray,
     radius: float,
     field: Field,
@@ -156,11 +183,14 @@ def adjusting_twists(
     plus :func:`holding_speed` and eq. (10) along n_i. Angular: ``rolling`` x
     :func:`rolling_velocity`, replaced by eq. (5) where theta_i > delta (alpha_i = 1). Angular
     residuals are weighted alpha_i r^2 (r the fingertip radius), so that the angular term counts
-    in surface speed [m/s] like the linear one.
+    in surface speed [m/s] like the linear one. Plain Python floats per fingertip, the
+    arithmetic of :func:`~policies.reflex.fields.with_normal_push`,
+    :func:`~policies.reflex.fields.contact_offset_angle` and
+    :func:`~policies.reflex.fields.orientation_velocity`.
 
     Args:
         decision: This step's retained contacts c_i, n_i.
-        fingertip_pos: Sphere centres x_i [m], (m, 3).
+        fingertip_pos: Sphere centres x_i [m], (m, 3) (an array or m lists of 3).
         fingertip_rot: Orientations R_i (fingertip -> world), (m, 3, 3).
         force: Sensed normal force per fingertip [N], (m,).
         reference_local: x_{i,r} - x_i in each fingertip frame [m], (m, 3).
@@ -174,16 +204,30 @@ def adjusting_twists(
         weights of the angular terms [(m/s)^2 per (rad/s)^2].
     """
     p = params
-    points, normals = decision.points, decision.normals
-    tangential = field(points, normals, p.adjust_speed)
-    peak = float(norm(tangential).max())
+    points, normals = decision.point_rows, decision.normal_rows
+    tangential = field(decision.points, decision.normals, p.adjust_speed)
+    rows = tangential.tolist()
+    peak = max(math.sqrt(dot3(v, v)) for v in rows)
     if peak > p.adjust_speed_max:
-        tangential *= p.adjust_speed_max / peak
-    hold = holding_speed(force, p, hold_force)[:, None] * normals
-    linear = with_normal_push(tangential + hold, normals, p.normal_speed)
+        scale = p.adjust_speed_max / peak
+        tangential *= scale
+        rows = [[x * scale for x in v] for v in rows]
+    hold = holding_speeds(as_lists(force), p, hold_force)
+    push = p.normal_speed
+    linear = np.array(
+        [
+            [(t + h * nk) - push * nk for t, nk in zip(v, n, strict=True)]
+            for v, h, n in zip(rows, hold, normals, strict=True)
+        ]
+    )
 
-    theta = contact_offset_angle(fingertip_pos, fingertip_rot, points, reference_local)
-    rotate = (theta > p.valid_angle).tolist()
+    pos = as_lists(fingertip_pos)
+    u = reference_directions(fingertip_rot, reference_local).tolist()
+    w = [[c - x for c, x in zip(ci, xi, strict=True)] for ci, xi in zip(points, pos, strict=True)]
+    axes = [cross3(ui, wi) for ui, wi in zip(u, w, strict=True)]
+    sines = [math.sqrt(dot3(a, a)) for a in axes]
+    theta = np.arctan2(sines, [dot3(ui, wi) for ui, wi in zip(u, w, strict=True)]).tolist()
+    rotate = [t > p.valid_angle for t in theta]
     rolling_alpha = p.rolling_weight if p.rolling > 0.0 else 0.0
     alpha = [1.0 if r else rolling_alpha for r in rotate]
     if not any(alpha):
@@ -192,11 +236,11 @@ def adjusting_twists(
         angular = p.rolling * rolling_velocity(tangential, normals, fingertip_rot, radius)
     else:
         angular = np.zeros_like(linear)
-    if any(rotate):
-        eq5 = orientation_velocity(
-            fingertip_pos, fingertip_rot, points, reference_local, p.rotation_speed
-        )
-        angular[rotate] = eq5[rotate]
+    for i, r in enumerate(rotate):
+        if r:  # eq. (5), orientation_velocity's arithmetic
+            scale = math.sqrt(dot3(u[i], u[i])) * math.sqrt(dot3(w[i], w[i]))
+            big = sines[i] > 1e-12 * scale
+            angular[i] = [p.rotation_speed * (a / sines[i] if big else 0.0) for a in axes[i]]
     return linear, angular, tuple(a * radius * radius for a in alpha)
 
 
@@ -304,17 +348,19 @@ class ReflexPolicy:
         ValueError (TypeError for a non-numeric one) naming it, and the policy's state is left
         as it was.
         """
-        m = self._m if self._fixed else fingertips_in(observation, self._m)
-        hand = self._hand(m)
-        obs, batch = hand.check(observation)
-        self._m = m
-        batched = batch is not None
-        n = batch if batched else 1
+        hand = self._hand(self._m)
+        flat = hand.check.flat(observation)  # one float observation: the fast path
+        if flat is None:
+            hand, flats, batched = self._checked(observation)
+        else:
+            flats, batched = [flat], False
+        n = len(flats)
         if episode_start is not None and np.size(episode_start) != n:
             raise ValueError(
                 f"episode_start must have one entry per observation ({n}), "
                 f"got shape {np.shape(episode_start)}"
             )
+        m = hand.n_fingertips
         adjust = hand.field is not None
         for k in range(n):
             if k == len(self._modes):
@@ -330,27 +376,40 @@ class ReflexPolicy:
                     self._modes[k].reset()
                     self._grips[k].reset()
         if not batched:
-            return self._act(hand, obs, 0), state
-        batch_obs = ({k: v[i] for k, v in obs.items()} for i in range(n))
-        return np.stack([self._act(hand, o, i) for i, o in enumerate(batch_obs)]), state
+            return self._act(hand, flats[0], 0), state
+        return np.stack([self._act(hand, f, i) for i, f in enumerate(flats)]), state
 
-    def _act(self, hand: PolicyHand, obs: dict[str, np.ndarray], env: int) -> np.ndarray:
-        decision = self._modes[env].update(
-            obs["tactile_prob"], obs["contact_point"], obs["contact_normal"]
-        )
+    def _checked(self, observation: Any) -> tuple[PolicyHand, list[np.ndarray], bool]:
+        """The general path of :meth:`predict`: the hand of the observation's m, its checked
+        observations (one, or each of the batch) as the flat float64 vectors of
+        :meth:`~reflex_envs.envs.validation.ObservationCheck.flat`, and whether it is a batch;
+        an error is raised before any state changes."""
+        m = self._m if self._fixed else fingertips_in(observation, self._m)
+        hand = self._hand(m)
+        obs, batch = hand.check(observation)
+        self._m = m
+        arrays = [obs[key] for key in OBSERVATION_KEYS]
+        if batch is None:
+            return hand, [np.concatenate(arrays, axis=None)], False
+        flats = [np.concatenate([a[i] for a in arrays], axis=None) for i in range(batch)]
+        return hand, flats, True
+
+    def _act(self, hand: PolicyHand, flat: np.ndarray, env: int) -> np.ndarray:
+        obs = hand.read(flat)
+        decision = self._modes[env].update(obs.tactile_prob, obs.contact_point, obs.contact_normal)
         self.last_decisions[env] = decision
         if decision.mode is Mode.LIFTING:
             return encode_action(np.zeros(hand.n_joints), lift=True)
-        pos = obs["fingertip_pos"]
-        force = normal_force(obs["tactile_force"], obs["tactile_point"])
+        pos = obs.fingertip_pos
+        force = normal_forces(obs.tactile_force, obs.tactile_point)
         hold_force = None  # squeeze_force; vanilla never raises it
         if hand.field is not None and self.params.squeeze_detect_margin > 0.0:
-            hold_force = self._grips[env].update(decision.sensed, force)
+            hold_force = self._grips[env].update(decision.sensed_flags, force)
         if decision.mode is Mode.ADJUSTING:
             linear, angular, weights = adjusting_twists(
                 decision,
                 pos,
-                quat_to_rotation(obs["fingertip_quat"]),
+                quat_to_rotation(obs.fingertip_quat),
                 force,
                 hand.reference_local,
                 hand.radius,
@@ -361,7 +420,7 @@ class ReflexPolicy:
         else:
             linear = closing_twists(decision, pos, force, self.params, hold_force)
             angular, weights = None, (0.0,) * len(pos)
-        result = hand.controller.track(obs["qpos"], linear, angular, weights)
+        result = hand.controller.track(obs.qpos, linear, angular, weights)
         # min(max(.)) is np.clip's arithmetic without its dispatch (qdot is finite)
         fraction = np.minimum(np.maximum(result.qdot / hand.v_max, -1.0), 1.0)
         return encode_action(fraction, lift=False)

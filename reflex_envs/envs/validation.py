@@ -4,6 +4,7 @@ observations. Errors name the argument, the value and what is allowed (:mod:`ref
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -23,6 +24,8 @@ MAX_EPISODE_SECONDS = 3600.0
 """Longest ``max_episode_seconds`` [s] (720,000 control steps)."""
 MAX_FRAME_PX = 4096
 """Largest rendered frame side [px]; the offscreen buffer is sized to the request."""
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+"""Entry dtypes of :meth:`ObservationCheck.flat`'s fast path."""
 
 
 def validate_action(action: object, space: spaces.Box) -> np.ndarray:
@@ -96,6 +99,26 @@ class ObservationCheck:
         keys = tuple(space.spaces) if keys is None else tuple(keys)
         self.shapes = {k: tuple(space[k].shape) for k in keys}
         self.owner = owner
+        self._items = tuple(self.shapes.items())
+
+    def flat(self, observation: Any) -> np.ndarray | None:
+        """The fast path of one observation: its entries concatenated in key order (each in C
+        order) as one float64 vector, where every entry is a float32 or float64 array of exactly
+        its space's shape and every value is finite; None otherwise (a batch, another type, a
+        missing or non-finite entry): call the check itself then, which takes the batch or
+        raises the error naming the entry."""
+        if not isinstance(observation, dict):
+            return None
+        arrays = []
+        for key, shape in self._items:
+            a = observation.get(key)
+            if type(a) is not np.ndarray or a.shape != shape or a.dtype not in _FLOATS:
+                return None
+            arrays.append(a)
+        flat = np.concatenate(arrays, axis=None, dtype=np.float64)
+        # finite <=> the sum of squares is (exact for float32 entries; a float64 entry beyond
+        # 1e154 makes it inf and sends the observation down the general path, which passes it)
+        return flat if math.isfinite(flat.dot(flat)) else None
 
     def __call__(self, observation: Any) -> tuple[dict[str, np.ndarray], int | None]:
         """The entries as float64 arrays, and the batch size (None for one observation)."""

@@ -7,6 +7,8 @@ per-step paths of the environments and policies.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 _NEXT = np.array([1, 2, 0])
@@ -26,3 +28,33 @@ def norm(a: np.ndarray) -> np.ndarray:
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross product a x b, shape ``(..., 3)``."""
     return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
+
+
+# Plain-float forms for single 3-vectors (tuples or lists), for the per-step paths on two or
+# three fingertips: the same arithmetic as the array forms above, bit for bit (numpy sums
+# short rows in order, starting from +0.0, so that a row of -0.0 sums to +0.0).
+Vec3 = tuple[float, float, float] | list[float]
+
+
+def dot3(a: Vec3, b: Vec3) -> float:
+    """a . b, as :func:`dot` of one row."""
+    return 0.0 + a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross3(a: Vec3, b: Vec3) -> list[float]:
+    """a x b, as :func:`cross` of one row."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def total(values: Sequence[float]) -> float:
+    """Sum of fewer than 8 floats, as numpy's ``sum`` of such a vector (in order, from +0.0;
+    numpy sums 8 or more pairwise)."""
+    s = 0.0
+    for v in values:
+        s += v
+    return s
+
+
+def sum_rows(rows: Sequence[Vec3]) -> list[float]:
+    """The column sums of m < 8 rows of 3, as numpy's ``sum(axis=0)`` of an (m, 3) array."""
+    return [total([r[k] for r in rows]) for k in range(3)]
