@@ -21,7 +21,7 @@ from reflex_envs.geometry import (
     spread_gradient,
     stability_gradient,
 )
-from reflex_envs.geometry.vec3 import cross, dot, norm
+from reflex_envs.geometry.vec3 import cross, dot, dot3, norm
 
 Array = np.ndarray
 
@@ -65,7 +65,7 @@ def pgd_velocity(points: Array, normals: Array, speed: float) -> Array:
         normals: unit contact normals n_i (into the object), shape ``(m, 3)``.
         speed: V_a [m^2/s].
     """
-    return -speed * tangent_projection(stability_gradient(points, normals), normals)
+    return _tangent_descent(stability_gradient(points, normals), normals, speed)
 
 
 def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
@@ -75,7 +75,17 @@ def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
     grad_{c_i} phi_j; for two fingers x1 follows -grad_{c_1} phi_2, x2 follows -grad_{c_2} phi_1.
     Arguments as in :func:`pgd_velocity`.
     """
-    return -speed * tangent_projection(cross_finger_gradient(points, normals), normals)
+    return _tangent_descent(cross_finger_gradient(points, normals), normals, speed)
+
+
+def _tangent_descent(gradient: Array, normals: Array, speed: float) -> Array:
+    """-speed (I - n_i n_i^T) g_i [m/s], shape ``(m, 3)``: :func:`tangent_projection`'s
+    arithmetic on Python floats, row by row (numpy's per-call cost dominates on a few rows)."""
+    descent = []
+    for g, n in zip(gradient.tolist(), np.asarray(normals, dtype=float).tolist(), strict=True):
+        along = dot3(g, n)
+        descent.append([-speed * (gk - along * nk) for gk, nk in zip(g, n, strict=True)])
+    return np.array(descent)
 
 
 def spread_cfgd_velocity(

@@ -12,22 +12,30 @@ Gradients are taken with respect to the contact points with the normals held fix
 paper's eq. (4) and (8). Everything is in the world frame: points [m], angles [rad], gradients
 [rad/m]. When cbar - c_i vanishes the angle is undefined; it is then reported as pi/2 (the limit
 of two contacts that slide together on a smooth surface) with a zero gradient.
+
+The per-contact arithmetic runs on Python floats (numpy's per-call cost dominates on a few
+contacts), operation for operation that of the numpy expressions it replaced: row sums in order
+from +0.0 (as numpy sums a row of 3, and any column), np.arctan2 kept.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from reflex_envs.geometry.vec3 import cross, dot, norm
+from reflex_envs.geometry.vec3 import cross3, dot3, sum_rows
 
 Array = np.ndarray
 
 _MIN_LEVER = 1e-12  # [m] below this |cbar - c_i| the angle is undefined
 
 
-def _levers(points: Array) -> Array:
-    """cbar - c_i for each contact, shape ``(m, 3)`` [m]."""
-    return points.sum(axis=0) / len(points) - points
+def _levers(points: list) -> list[list[float]]:
+    """cbar - c_i for each contact [m], m rows of 3 (Python floats)."""
+    m = len(points)
+    centre = [c / m for c in sum_rows(points)]
+    return [[c - x for c, x in zip(centre, p, strict=True)] for p in points]
 
 
 def grasp_angles(points: Array, normals: Array) -> Array:
@@ -39,9 +47,12 @@ def grasp_angles(points: Array, normals: Array) -> Array:
             not be unit length.
     """
     points, normals = _check(points, normals)
-    b = _levers(points)
-    phi = np.arctan2(norm(cross(normals, b)), dot(normals, b))  # accurate near 0 and pi
-    return np.where(norm(b) > _MIN_LEVER, phi, 0.5 * np.pi)
+    levers = _levers(points.tolist())
+    rows = normals.tolist()
+    sines = [math.sqrt(dot3(c, c)) for c in map(cross3, rows, levers)]
+    phi = np.arctan2(sines, list(map(dot3, rows, levers)))  # accurate near 0 and pi
+    defined = [math.sqrt(dot3(b, b)) > _MIN_LEVER for b in levers]
+    return phi if all(defined) else np.where(defined, phi, 0.5 * np.pi)
 
 
 def grasp_stability(points: Array, normals: Array) -> float:
@@ -56,24 +67,13 @@ def grasp_angle_gradients(points: Array, normals: Array) -> Array:
     pointing toward n_j: d phi_j / d b_j = -u_j / |b_j| and d b_j / d c_i = (1/m - [i = j]) I.
     """
     points, normals = _check(points, normals)
-    m = len(points)
-    b = _levers(points)
-    b_len = norm(b)
-    safe_len = np.where(b_len > _MIN_LEVER, b_len, 1.0)
-    b_hat = b / safe_len[:, None]
-    n_hat = normals / norm(normals)[:, None]
-    perp = n_hat - dot(n_hat, b_hat)[:, None] * b_hat
-    sin = norm(perp)
-    # At phi = 0 or pi the gradient direction is undefined (a minimum or maximum): use zero.
-    ok = (sin > 1e-12) & (b_len > _MIN_LEVER)
-    d_phi_d_b = np.where(ok[:, None], -perp / np.where(ok, sin * safe_len, 1.0)[:, None], 0.0)
-    weights = np.full((m, m), 1.0 / m) - np.eye(m)  # d b_j / d c_i, indexed [j, i]
-    return weights[:, :, None] * d_phi_d_b[:, None, :]
+    return np.array(_gradient_terms(points.tolist(), normals.tolist()))
 
 
 def stability_gradient(points: Array, normals: Array) -> Array:
     """grad_{c_i} f = sum_j d phi_j / d c_i [rad/m], shape ``(m, 3)``: PGD's direction, eq. (4)."""
-    return grasp_angle_gradients(points, normals).sum(axis=0)
+    points, normals = _check(points, normals)
+    return np.array(stability_gradient_rows(points.tolist(), normals.tolist()))
 
 
 def cross_finger_gradient(points: Array, normals: Array) -> Array:
@@ -82,9 +82,59 @@ def cross_finger_gradient(points: Array, normals: Array) -> Array:
     Each contact descends the angles of the other fingers; for m = 2 this is
     grad_{c_1} phi_2 and grad_{c_2} phi_1 exactly as in eq. (8).
     """
-    g = grasp_angle_gradients(points, normals)
-    m = g.shape[0]
-    return g.sum(axis=0) - g[np.arange(m), np.arange(m)]
+    points, normals = _check(points, normals)
+    return np.array(cross_finger_gradient_rows(points.tolist(), normals.tolist()))
+
+
+def stability_gradient_rows(points: list, normals: list) -> list[list[float]]:
+    """:func:`stability_gradient` on m rows of 3 Python floats (unchecked), as m lists."""
+    return _column_sums(_gradient_terms(points, normals))
+
+
+def cross_finger_gradient_rows(points: list, normals: list) -> list[list[float]]:
+    """:func:`cross_finger_gradient` on m rows of 3 Python floats (unchecked), as m lists."""
+    g = _gradient_terms(points, normals)
+    return [
+        [s - own for s, own in zip(total, g[i][i], strict=True)]
+        for i, total in enumerate(_column_sums(g))
+    ]
+
+
+def _gradient_terms(points: list, normals: list) -> list[list[list[float]]]:
+    """``G[j][i]`` of :func:`grasp_angle_gradients` as nested lists: the weights
+    1/m - [i = j] times d phi_j / d b_j (zero where phi_j is 0 or pi, or b_j vanishes)."""
+    m = len(points)
+    share = 1.0 / m
+    terms = []
+    for j, (b, n) in enumerate(zip(_levers(points), normals, strict=True)):
+        d_phi_d_b = _angle_lever_gradient(b, n)
+        weights = [share - (1.0 if i == j else 0.0) for i in range(m)]
+        terms.append([[w * x for x in d_phi_d_b] for w in weights])
+    return terms
+
+
+def _angle_lever_gradient(b: list[float], n: list[float]) -> list[float]:
+    """d phi / d b [rad/m] of phi = angle(n, b): -u / |b|, u the unit vector perpendicular to b
+    in the plane of (n, b) toward n; zero at phi = 0 or pi (a minimum or maximum: the
+    direction is undefined) and where |b| or |n| vanishes."""
+    b_len = math.sqrt(dot3(b, b))
+    n_len = math.sqrt(dot3(n, n))
+    if not b_len > _MIN_LEVER or n_len == 0.0:
+        return [0.0, 0.0, 0.0]
+    b_hat = [x / b_len for x in b]
+    n_hat = [x / n_len for x in n]
+    along = dot3(n_hat, b_hat)
+    perp = [x - along * y for x, y in zip(n_hat, b_hat, strict=True)]
+    sin = math.sqrt(dot3(perp, perp))
+    if not sin > 1e-12:
+        return [0.0, 0.0, 0.0]
+    scale = sin * b_len
+    return [-x / scale for x in perp]
+
+
+def _column_sums(g: list[list[list[float]]]) -> list[list[float]]:
+    """sum_j G[j][i] per i, as numpy's ``G.sum(axis=0)`` (in order, from +0.0)."""
+    return [sum_rows([g_j[i] for g_j in g]) for i in range(len(g))]
 
 
 def _check(points: Array, normals: Array) -> tuple[Array, Array]:
