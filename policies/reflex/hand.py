@@ -86,23 +86,18 @@ class PolicyHand:
         """The :class:`Reading` of one observation given as its entries concatenated in
         :data:`OBSERVATION_KEYS` order (:meth:`ObservationCheck.flat`)."""
         n, m = self.n_joints, self.n_fingertips
-        values = flat.tolist()
         quat = n + 3 * m
         prob = quat + 4 * m
-        rows = prob + m  # four entries of m rows of 3 from here
-
-        def rows_at(start: int) -> list[list[float]]:
-            return [values[i : i + 3] for i in range(start, start + 3 * m, 3)]
-
+        rows = flat[prob + m :].reshape(4 * m, 3).tolist()  # the last four entries, (m, 3) each
         return Reading(
             flat[:n],
-            rows_at(n),
+            flat[n:quat].reshape(m, 3).tolist(),
             flat[quat:prob].reshape(m, 4),
-            values[prob:rows],
-            rows_at(rows),
-            rows_at(rows + 3 * m),
-            rows_at(rows + 6 * m),
-            rows_at(rows + 9 * m),
+            flat[prob : prob + m].tolist(),
+            rows[:m],
+            rows[m : 2 * m],
+            rows[2 * m : 3 * m],
+            rows[3 * m :],
         )
 
     @classmethod

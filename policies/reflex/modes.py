@@ -18,6 +18,7 @@ import numpy as np
 
 from policies.reflex.params import ReflexParams
 from reflex_envs.geometry import grasp_angles
+from reflex_envs.geometry.vec3 import total
 
 
 class Mode(str, Enum):
@@ -171,7 +172,7 @@ class ReflexModes:
         mean_angle = lift_angle = math.nan
         if all(sensed) and all(self._touching):
             points, normals = np.array(points), np.array(normals)
-            mean_angle = float(self._angles(points, normals).mean())
+            mean_angle = _mean(self._angles(points, normals))
             lift_angle = mean_angle if p.lift_window == 1 else self._windowed_angle(points, normals)
         elif not all(self._touching):
             self._window.clear()
@@ -187,7 +188,7 @@ class ReflexModes:
             return math.nan
         window_points, window_normals = zip(*self._window, strict=True)
         mean_points = np.sum(window_points, axis=0) / n
-        return float(self._angles(mean_points, np.sum(window_normals, axis=0)).mean())
+        return _mean(self._angles(mean_points, np.sum(window_normals, axis=0)))
 
     def _decision(self, mean_angle: float, lift_angle: float = math.nan) -> ModeDecision:
         return ModeDecision(
@@ -220,3 +221,8 @@ class ReflexModes:
 def as_lists(values: np.ndarray | list) -> list:
     """``values`` as (nested) Python lists of floats: an array's ``tolist``, a list as it is."""
     return values.tolist() if isinstance(values, np.ndarray) else values
+
+
+def _mean(angles: np.ndarray) -> float:
+    """The mean of m < 8 angles [rad], as numpy's ``mean`` (the sum in order, over m)."""
+    return total(angles.tolist()) / len(angles)

@@ -30,7 +30,7 @@ from policies.reflex.modes import Mode, ModeDecision, ReflexModes, as_lists
 from policies.reflex.params import ReflexParams
 from reflex_envs.checks import check_choice
 from reflex_envs.control import FingertipController
-from reflex_envs.envs.grasp_interface import encode_action
+from reflex_envs.envs.grasp_interface import encode_action, encode_velocities
 from reflex_envs.geometry.vec3 import cross3, dot3, sum_rows, total
 
 __all__ = [
@@ -421,6 +421,4 @@ class ReflexPolicy:
             linear = closing_twists(decision, pos, force, self.params, hold_force)
             angular, weights = None, (0.0,) * len(pos)
         result = hand.controller.track(obs.qpos, linear, angular, weights)
-        # min(max(.)) is np.clip's arithmetic without its dispatch (qdot is finite)
-        fraction = np.minimum(np.maximum(result.qdot / hand.v_max, -1.0), 1.0)
-        return encode_action(fraction, lift=False)
+        return encode_velocities(result.qdot, hand.v_max, lift=False)

@@ -114,6 +114,19 @@ def encode_action(qdot_fraction: np.ndarray, lift: bool) -> np.ndarray:
     return action
 
 
+def encode_velocities(qdot: np.ndarray, v_max: np.ndarray, lift: bool) -> np.ndarray:
+    """``encode_action(clip(qdot / v_max, -1, 1), lift)`` for finite joint velocities ``qdot``
+    [rad/s] (n,) and their limits ``v_max`` [rad/s] (n,): the same float64 arithmetic, written
+    into the float32 action directly."""
+    n = len(v_max)
+    action = np.empty(n + 1, dtype=np.float32)
+    fraction = np.divide(qdot, v_max)
+    np.maximum(fraction, -1.0, out=fraction)
+    np.minimum(fraction, 1.0, out=action[:n])  # float64 minimum, rounded to float32 on store
+    action[n] = 1.0 if lift else -1.0
+    return action
+
+
 def decode_action(action: np.ndarray) -> tuple[np.ndarray, bool]:
     """The joint velocity fractions (n,) and the lift request (the last entry) of an (n + 1,)
     action."""

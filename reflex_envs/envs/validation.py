@@ -114,8 +114,8 @@ class ObservationCheck:
             a = observation.get(key)
             if type(a) is not np.ndarray or a.shape != shape or a.dtype not in _FLOATS:
                 return None
-            arrays.append(a)
-        flat = np.concatenate(arrays, axis=None, dtype=np.float64)
+            arrays.append(a.ravel())
+        flat = np.concatenate(arrays, dtype=np.float64)
         # finite <=> the sum of squares is (exact for float32 entries; a float64 entry beyond
         # 1e154 makes it inf and sends the observation down the general path, which passes it)
         return flat if math.isfinite(flat.dot(flat)) else None

@@ -57,4 +57,9 @@ def total(values: Sequence[float]) -> float:
 
 def sum_rows(rows: Sequence[Vec3]) -> list[float]:
     """The column sums of m < 8 rows of 3, as numpy's ``sum(axis=0)`` of an (m, 3) array."""
-    return [total([r[k] for r in rows]) for k in range(3)]
+    x = y = z = 0.0
+    for a, b, c in rows:
+        x += a
+        y += b
+        z += c
+    return [x, y, z]
