@@ -12,14 +12,18 @@ speed is V_a |grad| = V_a / |c_2 - c_1| for two fingers.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from reflex_envs.geometry import (
+    contact_arrays,
     cross_finger_gradient,
+    cross_finger_gradient_rows,
     grasp_angle_gradients,
     separation_barrier_gradient,
     spread_gradient,
-    stability_gradient,
+    stability_gradient_rows,
 )
 from reflex_envs.geometry.vec3 import cross, dot, dot3, norm
 
@@ -65,7 +69,7 @@ def pgd_velocity(points: Array, normals: Array, speed: float) -> Array:
         normals: unit contact normals n_i (into the object), shape ``(m, 3)``.
         speed: V_a [m^2/s].
     """
-    return _tangent_descent(stability_gradient(points, normals), normals, speed)
+    return _tangent_descent(stability_gradient_rows, points, normals, speed)
 
 
 def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
@@ -75,14 +79,20 @@ def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
     grad_{c_i} phi_j; for two fingers x1 follows -grad_{c_1} phi_2, x2 follows -grad_{c_2} phi_1.
     Arguments as in :func:`pgd_velocity`.
     """
-    return _tangent_descent(cross_finger_gradient(points, normals), normals, speed)
+    return _tangent_descent(cross_finger_gradient_rows, points, normals, speed)
 
 
-def _tangent_descent(gradient: Array, normals: Array, speed: float) -> Array:
-    """-speed (I - n_i n_i^T) g_i [m/s], shape ``(m, 3)``: :func:`tangent_projection`'s
+def _tangent_descent(
+    gradient_rows: Callable[[list, list], list], points: Array, normals: Array, speed: float
+) -> Array:
+    """-speed (I - n_i n_i^T) g_i [m/s], shape ``(m, 3)``, for the gradient g of
+    ``gradient_rows`` (:func:`~reflex_envs.geometry.stability_gradient_rows` or
+    :func:`~reflex_envs.geometry.cross_finger_gradient_rows`): :func:`tangent_projection`'s
     arithmetic on Python floats, row by row (numpy's per-call cost dominates on a few rows)."""
+    points, normals = contact_arrays(points, normals)
+    rows = normals.tolist()
     descent = []
-    for g, n in zip(gradient.tolist(), np.asarray(normals, dtype=float).tolist(), strict=True):
+    for g, n in zip(gradient_rows(points.tolist(), rows), rows, strict=True):
         along = dot3(g, n)
         descent.append([-speed * (gk - along * nk) for gk, nk in zip(g, n, strict=True)])
     return np.array(descent)
@@ -191,7 +201,10 @@ def with_normal_push(velocity: Array, normals: Array, speed: float) -> Array:
 def reference_directions(fingertip_rot: Array, reference_local: Array) -> Array:
     """u_i = R_i (x_{i,r} - x_i) [m], world frame, shape ``(m, 3)``: the reference points as
     seen from the sphere centres (``reference_local`` of shape ``(3,)`` or ``(m, 3)``)."""
-    local = np.broadcast_to(reference_local, (len(fingertip_rot), 3))
+    shape = (len(fingertip_rot), 3)
+    local = reference_local
+    if np.shape(local) != shape:
+        local = np.broadcast_to(local, shape)
     return np.einsum("mij,mj->mi", fingertip_rot, local)
 
 

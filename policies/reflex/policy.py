@@ -31,7 +31,7 @@ from policies.reflex.params import ReflexParams
 from reflex_envs.checks import check_choice
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_interface import encode_action, encode_velocities
-from reflex_envs.geometry.vec3 import cross3, dot3, sum_rows, total
+from reflex_envs.geometry.vec3 import cross, cross3, dot3, sum_rows, total
 
 __all__ = [
     "OBSERVATION_KEYS",
@@ -91,17 +91,15 @@ def rolling_velocity(
         radius: Fingertip sphere radius r [m].
     """
     rot = fingertip_rot.tolist()
-    roll = [
-        [x / radius for x in cross3(v, n)]
-        for v, n in zip(as_lists(tangential), as_lists(normals), strict=True)
-    ]
-    # the two matrix products stay numpy's (BLAS): their summation order is not a loop's
+    # The two matrix products stay numpy's (BLAS, whose summation order is not a loop's and
+    # depends on the operands' memory order: roll keeps the layout numpy's cross gives it).
+    roll = cross(tangential, np.asarray(normals, dtype=float)) / radius
     finger_axis = np.array(sum_rows([(r[0][0], r[1][0], r[2][0]) for r in rot]))
     finger_axis /= np.sqrt(finger_axis @ finger_axis)
-    shared = (np.array(roll) @ finger_axis).tolist()
+    shared = (roll @ finger_axis).tolist()
     hand = total(shared) / len(shared) * finger_axis
     own = []
-    for w, r in zip(roll, rot, strict=True):
+    for w, r in zip(roll.tolist(), rot, strict=True):
         flexion = (r[0][1], r[1][1], r[2][1])
         along = dot3(w, flexion)
         own.append([along * f for f in flexion])

@@ -24,8 +24,8 @@ MAX_EPISODE_SECONDS = 3600.0
 """Longest ``max_episode_seconds`` [s] (720,000 control steps)."""
 MAX_FRAME_PX = 4096
 """Largest rendered frame side [px]; the offscreen buffer is sized to the request."""
-_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
-"""Entry dtypes of :meth:`ObservationCheck.flat`'s fast path."""
+_FLOAT32 = np.dtype(np.float32)
+"""The entry dtype of :meth:`ObservationCheck.flat`'s fast path."""
 
 
 def validate_action(action: object, space: spaces.Box) -> np.ndarray:
@@ -102,22 +102,21 @@ class ObservationCheck:
         self._items = tuple(self.shapes.items())
 
     def flat(self, observation: Any) -> np.ndarray | None:
-        """The fast path of one observation: its entries concatenated in key order (each in C
-        order) as one float64 vector, where every entry is a float32 or float64 array of exactly
-        its space's shape and every value is finite; None otherwise (a batch, another type, a
-        missing or non-finite entry): call the check itself then, which takes the batch or
-        raises the error naming the entry."""
+        """The fast path for one observation as the envs give it: its entries concatenated in
+        key order (each in C order) as one float64 vector, where every entry is a float32 array
+        of exactly its space's shape and every value is finite; None otherwise (a batch,
+        another type, a missing or non-finite entry): call the check itself then, which takes
+        the batch or raises the error naming the entry."""
         if not isinstance(observation, dict):
             return None
         arrays = []
         for key, shape in self._items:
             a = observation.get(key)
-            if type(a) is not np.ndarray or a.shape != shape or a.dtype not in _FLOATS:
+            if type(a) is not np.ndarray or a.shape != shape or a.dtype != _FLOAT32:
                 return None
             arrays.append(a.ravel())
         flat = np.concatenate(arrays, dtype=np.float64)
-        # finite <=> the sum of squares is (exact for float32 entries; a float64 entry beyond
-        # 1e154 makes it inf and sends the observation down the general path, which passes it)
+        # finite <=> the sum of squares is (float32 values cannot overflow it)
         return flat if math.isfinite(flat.dot(flat)) else None
 
     def __call__(self, observation: Any) -> tuple[dict[str, np.ndarray], int | None]:

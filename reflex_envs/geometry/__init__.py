@@ -12,11 +12,14 @@ from reflex_envs.geometry.contact_spread import (
 from reflex_envs.geometry.ellipsoid import Ellipsoid
 from reflex_envs.geometry.families import SOLIDS, SURFACE_FAMILIES, random_surface
 from reflex_envs.geometry.grasp_stability import (
+    contact_arrays,
     cross_finger_gradient,
+    cross_finger_gradient_rows,
     grasp_angle_gradients,
     grasp_angles,
     grasp_stability,
     stability_gradient,
+    stability_gradient_rows,
 )
 from reflex_envs.geometry.primitives import Box, Cylinder
 from reflex_envs.geometry.solid import Solid
@@ -34,7 +37,9 @@ __all__ = [
     "Superquadric",
     "Surface",
     "Torus",
+    "contact_arrays",
     "cross_finger_gradient",
+    "cross_finger_gradient_rows",
     "grasp_angle_gradients",
     "grasp_angles",
     "grasp_stability",
@@ -46,4 +51,5 @@ __all__ = [
     "spread_energy",
     "spread_gradient",
     "stability_gradient",
+    "stability_gradient_rows",
 ]

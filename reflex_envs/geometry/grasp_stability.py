@@ -46,7 +46,7 @@ def grasp_angles(points: Array, normals: Array) -> Array:
         normals: contact normals n_i (into the object), world frame, shape ``(m, 3)``; they need
             not be unit length.
     """
-    points, normals = _check(points, normals)
+    points, normals = contact_arrays(points, normals)
     levers = _levers(points.tolist())
     rows = normals.tolist()
     sines = [math.sqrt(dot3(c, c)) for c in map(cross3, rows, levers)]
@@ -66,13 +66,13 @@ def grasp_angle_gradients(points: Array, normals: Array) -> Array:
     With b_j = cbar - c_j and u_j the unit vector perpendicular to b_j in the plane of (n_j, b_j),
     pointing toward n_j: d phi_j / d b_j = -u_j / |b_j| and d b_j / d c_i = (1/m - [i = j]) I.
     """
-    points, normals = _check(points, normals)
+    points, normals = contact_arrays(points, normals)
     return np.array(_gradient_terms(points.tolist(), normals.tolist()))
 
 
 def stability_gradient(points: Array, normals: Array) -> Array:
     """grad_{c_i} f = sum_j d phi_j / d c_i [rad/m], shape ``(m, 3)``: PGD's direction, eq. (4)."""
-    points, normals = _check(points, normals)
+    points, normals = contact_arrays(points, normals)
     return np.array(stability_gradient_rows(points.tolist(), normals.tolist()))
 
 
@@ -82,7 +82,7 @@ def cross_finger_gradient(points: Array, normals: Array) -> Array:
     Each contact descends the angles of the other fingers; for m = 2 this is
     grad_{c_1} phi_2 and grad_{c_2} phi_1 exactly as in eq. (8).
     """
-    points, normals = _check(points, normals)
+    points, normals = contact_arrays(points, normals)
     return np.array(cross_finger_gradient_rows(points.tolist(), normals.tolist()))
 
 
@@ -137,7 +137,9 @@ def _column_sums(g: list[list[list[float]]]) -> list[list[float]]:
     return [sum_rows([g_j[i] for g_j in g]) for i in range(len(g))]
 
 
-def _check(points: Array, normals: Array) -> tuple[Array, Array]:
+def contact_arrays(points: Array, normals: Array) -> tuple[Array, Array]:
+    """``points`` and ``normals`` as float64 arrays of the same shape (m, 3), m >= 2, or a
+    ValueError naming the shape."""
     points = np.asarray(points, dtype=float)
     normals = np.asarray(normals, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < 2:
