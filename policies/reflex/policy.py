@@ -31,7 +31,7 @@ from policies.reflex.params import ReflexParams
 from reflex_envs.checks import check_choice
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_interface import encode_action, encode_velocities
-from reflex_envs.geometry.vec3 import cross, cross3, dot3, sum_rows, total
+from reflex_envs.geometry.vec3 import cross3, dot3, sum_rows, total
 
 __all__ = [
     "OBSERVATION_KEYS",
@@ -90,20 +90,32 @@ def rolling_velocity(
         fingertip_rot: Orientations R_i (fingertip -> world), (m, 3, 3).
         radius: Fingertip sphere radius r [m].
     """
+    return np.array(
+        rolling_rows(as_lists(tangential), as_lists(normals), fingertip_rot, radius)
+    )
+
+
+def rolling_rows(
+    tangential: list, normals: list | tuple, fingertip_rot: np.ndarray, radius: float
+) -> list[list[float]]:
+    """:func:`rolling_velocity` of m rows of 3 Python floats, as m lists [rad/s]."""
     rot = fingertip_rot.tolist()
-    # The two matrix products stay numpy's (BLAS, whose summation order is not a loop's and
-    # depends on the operands' memory order: roll keeps the layout numpy's cross gives it).
-    roll = cross(tangential, np.asarray(normals, dtype=float)) / radius
+    roll_rows = [
+        [x / radius for x in cross3(v, n)] for v, n in zip(tangential, normals, strict=True)
+    ]
+    # The matrix products stay numpy's (BLAS: its summation order is not a loop's, and it
+    # depends on the operands' memory order: roll has the Fortran order numpy's cross gives).
+    roll = np.array(roll_rows, order="F")
     finger_axis = np.array(sum_rows([(r[0][0], r[1][0], r[2][0]) for r in rot]))
     finger_axis /= np.sqrt(finger_axis @ finger_axis)
-    shared = (roll @ finger_axis).tolist()
-    hand = total(shared) / len(shared) * finger_axis
-    own = []
-    for w, r in zip(roll.tolist(), rot, strict=True):
+    shared = total((roll @ finger_axis).tolist()) / len(roll_rows)
+    hand = [shared * a for a in finger_axis.tolist()]
+    rows = []
+    for w, r in zip(roll_rows, rot, strict=True):
         flexion = (r[0][1], r[1][1], r[2][1])
         along = dot3(w, flexion)
-        own.append([along * f for f in flexion])
-    return np.array(own) + hand
+        rows.append([along * f + h for f, h in zip(flexion, hand, strict=True)])
+    return rows
 
 
 def holding_speed(
@@ -205,10 +217,9 @@ def adjusting_twists(
     points, normals = decision.point_rows, decision.normal_rows
     tangential = field(decision.points, decision.normals, p.adjust_speed)
     rows = tangential.tolist()
-    peak = max(math.sqrt(dot3(v, v)) for v in rows)
+    peak = max([math.sqrt(dot3(v, v)) for v in rows])
     if peak > p.adjust_speed_max:
         scale = p.adjust_speed_max / peak
-        tangential *= scale
         rows = [[x * scale for x in v] for v in rows]
     hold = holding_speeds(as_lists(force), p, hold_force)
     push = p.normal_speed
@@ -231,15 +242,16 @@ def adjusting_twists(
     if not any(alpha):
         return linear, None, (0.0,) * len(alpha)
     if p.rolling > 0.0:  # the field is tangent already (eq. 4 and 8 project it)
-        angular = p.rolling * rolling_velocity(tangential, normals, fingertip_rot, radius)
+        rolling = rolling_rows(rows, normals, fingertip_rot, radius)
+        angular = [[p.rolling * x for x in row] for row in rolling]
     else:
-        angular = np.zeros_like(linear)
+        angular = [[0.0, 0.0, 0.0] for _ in rows]
     for i, r in enumerate(rotate):
         if r:  # eq. (5), orientation_velocity's arithmetic
             scale = math.sqrt(dot3(u[i], u[i])) * math.sqrt(dot3(w[i], w[i]))
             big = sines[i] > 1e-12 * scale
             angular[i] = [p.rotation_speed * (a / sines[i] if big else 0.0) for a in axes[i]]
-    return linear, angular, tuple(a * radius * radius for a in alpha)
+    return linear, np.array(angular), tuple(a * radius * radius for a in alpha)
 
 
 class ReflexPolicy:

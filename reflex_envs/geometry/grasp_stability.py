@@ -88,29 +88,48 @@ def cross_finger_gradient(points: Array, normals: Array) -> Array:
 
 def stability_gradient_rows(points: list, normals: list) -> list[list[float]]:
     """:func:`stability_gradient` on m rows of 3 Python floats (unchecked), as m lists."""
-    return _column_sums(_gradient_terms(points, normals))
+    return _weighted_sums(_lever_gradients(points, normals))
 
 
 def cross_finger_gradient_rows(points: list, normals: list) -> list[list[float]]:
     """:func:`cross_finger_gradient` on m rows of 3 Python floats (unchecked), as m lists."""
-    g = _gradient_terms(points, normals)
+    d = _lever_gradients(points, normals)
+    own = 1.0 / len(d) - 1.0  # the weight of G[i][i]
     return [
-        [s - own for s, own in zip(total, g[i][i], strict=True)]
-        for i, total in enumerate(_column_sums(g))
+        [s - own * x for s, x in zip(total, d_i, strict=True)]
+        for total, d_i in zip(_weighted_sums(d), d, strict=True)
     ]
 
 
+def _lever_gradients(points: list, normals: list) -> list[list[float]]:
+    """d phi_j / d b_j [rad/m] per contact j, m lists of 3."""
+    return [_angle_lever_gradient(b, n) for b, n in zip(_levers(points), normals, strict=True)]
+
+
 def _gradient_terms(points: list, normals: list) -> list[list[list[float]]]:
-    """``G[j][i]`` of :func:`grasp_angle_gradients` as nested lists: the weights
-    1/m - [i = j] times d phi_j / d b_j (zero where phi_j is 0 or pi, or b_j vanishes)."""
-    m = len(points)
+    """``G[j][i]`` of :func:`grasp_angle_gradients` as nested lists: the weight
+    1/m - [i = j] times d phi_j / d b_j."""
+    d = _lever_gradients(points, normals)
+    m = len(d)
+    weights = [[1.0 / m - (1.0 if i == j else 0.0) for i in range(m)] for j in range(m)]
+    return [[[w * x for x in d_j] for w in w_j] for w_j, d_j in zip(weights, d, strict=True)]
+
+
+def _weighted_sums(d: list[list[float]]) -> list[list[float]]:
+    """sum_j G[j][i] per i [rad/m], as numpy's ``G.sum(axis=0)`` (in order, from +0.0), with
+    G[j][i] = (1/m - [i = j]) d[j]."""
+    m = len(d)
     share = 1.0 / m
-    terms = []
-    for j, (b, n) in enumerate(zip(_levers(points), normals, strict=True)):
-        d_phi_d_b = _angle_lever_gradient(b, n)
-        weights = [share - (1.0 if i == j else 0.0) for i in range(m)]
-        terms.append([[w * x for x in d_phi_d_b] for w in weights])
-    return terms
+    rows = []
+    for i in range(m):
+        x = y = z = 0.0
+        for j, (dx, dy, dz) in enumerate(d):
+            w = share - (1.0 if i == j else 0.0)
+            x += w * dx
+            y += w * dy
+            z += w * dz
+        rows.append([x, y, z])
+    return rows
 
 
 def _angle_lever_gradient(b: list[float], n: list[float]) -> list[float]:
@@ -130,11 +149,6 @@ def _angle_lever_gradient(b: list[float], n: list[float]) -> list[float]:
         return [0.0, 0.0, 0.0]
     scale = sin * b_len
     return [-x / scale for x in perp]
-
-
-def _column_sums(g: list[list[list[float]]]) -> list[list[float]]:
-    """sum_j G[j][i] per i, as numpy's ``G.sum(axis=0)`` (in order, from +0.0)."""
-    return [sum_rows([g_j[i] for g_j in g]) for i in range(len(g))]
 
 
 def contact_arrays(points: Array, normals: Array) -> tuple[Array, Array]:
