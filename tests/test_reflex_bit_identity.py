@@ -27,6 +27,8 @@ from reflex_envs.geometry import (
 from reflex_envs.geometry.vec3 import cross, dot, norm, sum_rows, total
 
 N_CASES = 300
+FIELDS = (fields.cfgd_velocity, fields.pgd_velocity, fields.m_contact_adjustment_velocity)
+"""Two with a plain-float form (FIELD_ROWS) and one without (the general path)."""
 
 
 # ------------------------------------------------------------ the numpy reference arithmetic
@@ -252,7 +254,7 @@ def test_adjusting_twists_are_the_numpy_ones(
         pos = np.array(d.point_rows) + 0.01 * rng.standard_normal((m, 3))
         rot = rotations(rng, m)
         force = rng.uniform(0.0, 3.0, m)
-        field = fields.cfgd_velocity if k % 2 else fields.pgd_velocity
+        field = FIELDS[k % 3]
         with np.errstate(invalid="ignore", divide="ignore"):
             expected = ref_adjusting_twists(
                 d, pos, rot, force, reference, 0.01, field, params, None

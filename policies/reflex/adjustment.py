@@ -15,11 +15,25 @@ from collections.abc import Callable
 
 import numpy as np
 
-from policies.reflex.fields import cfgd_velocity, m_contact_adjustment_velocity, pgd_velocity
+from policies.reflex.fields import (
+    Rows,
+    cfgd_rows,
+    cfgd_velocity,
+    m_contact_adjustment_velocity,
+    pgd_rows,
+    pgd_velocity,
+)
 from reflex_envs.checks import check_choice
 
 Field = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
 """``(points (m, 3) [m], normals (m, 3), V_a [m^2/s]) -> tangential velocities (m, 3) [m/s]``."""
+
+RowField = Callable[[Rows, Rows, float], list[list[float]]]
+"""A :data:`Field` on m rows of 3 Python floats, returning m lists."""
+
+FIELD_ROWS: dict[Field, RowField] = {cfgd_velocity: cfgd_rows, pgd_velocity: pgd_rows}
+"""The plain-float forms of the fields that have one (the same arithmetic), for the policy's
+per-step path."""
 
 METHODS = ("cfgd", "pgd", "vanilla")
 """Reflex methods: eq. (8), eq. (4), or none (closing, then the lift at once)."""

@@ -12,7 +12,7 @@ speed is V_a |grad| = V_a / |c_2 - c_1| for two fingers.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -28,6 +28,8 @@ from reflex_envs.geometry import (
 from reflex_envs.geometry.vec3 import cross, dot, dot3, norm
 
 Array = np.ndarray
+Rows = Sequence[Sequence[float]]
+"""m rows of 3 Python floats (lists or tuples), world frame."""
 
 SPREAD_WEIGHT = 0.3
 """w of :func:`spread_cfgd_velocity` (dimensionless: S's gradient and the angles' gradients
@@ -69,7 +71,8 @@ def pgd_velocity(points: Array, normals: Array, speed: float) -> Array:
         normals: unit contact normals n_i (into the object), shape ``(m, 3)``.
         speed: V_a [m^2/s].
     """
-    return _tangent_descent(stability_gradient_rows, points, normals, speed)
+    points, normals = contact_arrays(points, normals)
+    return np.array(pgd_rows(points.tolist(), normals.tolist(), speed))
 
 
 def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
@@ -79,23 +82,28 @@ def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
     grad_{c_i} phi_j; for two fingers x1 follows -grad_{c_1} phi_2, x2 follows -grad_{c_2} phi_1.
     Arguments as in :func:`pgd_velocity`.
     """
-    return _tangent_descent(cross_finger_gradient_rows, points, normals, speed)
-
-
-def _tangent_descent(
-    gradient_rows: Callable[[list, list], list], points: Array, normals: Array, speed: float
-) -> Array:
-    """-speed (I - n_i n_i^T) g_i [m/s], shape ``(m, 3)``, for the gradient g of
-    ``gradient_rows`` (:func:`~reflex_envs.geometry.stability_gradient_rows` or
-    :func:`~reflex_envs.geometry.cross_finger_gradient_rows`): :func:`tangent_projection`'s
-    arithmetic on Python floats, row by row (numpy's per-call cost dominates on a few rows)."""
     points, normals = contact_arrays(points, normals)
-    rows = normals.tolist()
+    return np.array(cfgd_rows(points.tolist(), normals.tolist(), speed))
+
+
+def pgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
+    """:func:`pgd_velocity` on m rows of 3 Python floats (unchecked), as m lists [m/s]."""
+    return _tangent_descent(stability_gradient_rows(points, normals), normals, speed)
+
+
+def cfgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
+    """:func:`cfgd_velocity` on m rows of 3 Python floats (unchecked), as m lists [m/s]."""
+    return _tangent_descent(cross_finger_gradient_rows(points, normals), normals, speed)
+
+
+def _tangent_descent(gradient: Rows, normals: Rows, speed: float) -> list[list[float]]:
+    """-speed (I - n_i n_i^T) g_i [m/s] per row: :func:`tangent_projection`'s arithmetic on
+    Python floats (numpy's per-call cost dominates on a few rows)."""
     descent = []
-    for g, n in zip(gradient_rows(points.tolist(), rows), rows, strict=True):
+    for g, n in zip(gradient, normals, strict=True):
         along = dot3(g, n)
         descent.append([-speed * (gk - along * nk) for gk, nk in zip(g, n, strict=True)])
-    return np.array(descent)
+    return descent
 
 
 def spread_cfgd_velocity(

@@ -16,7 +16,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from policies.reflex.adjustment import M_CONTACT_VARIANTS, METHODS, Field
+from policies.reflex.adjustment import FIELD_ROWS, M_CONTACT_VARIANTS, METHODS, Field
 from policies.reflex.fields import reference_directions
 from policies.reflex.grip import HoldForce
 from policies.reflex.hand import (
@@ -215,8 +215,11 @@ def adjusting_twists(
     """
     p = params
     points, normals = decision.point_rows, decision.normal_rows
-    tangential = field(decision.points, decision.normals, p.adjust_speed)
-    rows = tangential.tolist()
+    field_rows = FIELD_ROWS.get(field)
+    if field_rows is None:
+        rows = field(decision.points, decision.normals, p.adjust_speed).tolist()
+    else:
+        rows = field_rows(points, normals, p.adjust_speed)
     peak = max([math.sqrt(dot3(v, v)) for v in rows])
     if peak > p.adjust_speed_max:
         scale = p.adjust_speed_max / peak
