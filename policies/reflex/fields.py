@@ -25,7 +25,7 @@ from reflex_envs.geometry import (
     spread_gradient,
     stability_gradient_rows,
 )
-from reflex_envs.geometry.vec3 import cross, dot, dot3, norm
+from reflex_envs.geometry.vec3 import cross, dot, norm
 
 Array = np.ndarray
 Rows = Sequence[Sequence[float]]
@@ -99,10 +99,11 @@ def cfgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
 def _tangent_descent(gradient: Rows, normals: Rows, speed: float) -> list[list[float]]:
     """-speed (I - n_i n_i^T) g_i [m/s] per row: :func:`tangent_projection`'s arithmetic on
     Python floats (numpy's per-call cost dominates on a few rows)."""
+    s = -speed
     descent = []
-    for g, n in zip(gradient, normals, strict=True):
-        along = dot3(g, n)
-        descent.append([-speed * (gk - along * nk) for gk, nk in zip(g, n, strict=True)])
+    for (gx, gy, gz), (nx, ny, nz) in zip(gradient, normals, strict=True):
+        along = 0.0 + gx * nx + gy * ny + gz * nz  # dot3, written out
+        descent.append([s * (gx - along * nx), s * (gy - along * ny), s * (gz - along * nz)])
     return descent
 
 

@@ -153,22 +153,25 @@ class ReflexModes:
         self._samples += 1
         # Plain Python per fingertip: for two fingertips numpy's per-call cost dominates.
         probs, points, normals = as_lists(prob), as_lists(points), as_lists(normals)
-        # |n|^2 as numpy's row sum of n * n (the same order, from +0.0)
-        lengths = [0.0 + x * x + y * y + z * z for x, y, z in normals]
-        sensed = [q > p.contact_prob and n2 > 0.25 for q, n2 in zip(probs, lengths, strict=True)]
+        # |n|^2 > 0.25 with |n|^2 as numpy's row sum of n * n (the same order, from +0.0)
+        threshold = p.contact_prob
+        sensed = [
+            q > threshold and 0.0 + x * x + y * y + z * z > 0.25
+            for q, (x, y, z) in zip(probs, normals, strict=True)
+        ]
         self._sensed = sensed
+        on, off, touching, touched = self._on, self._off, self._touching, self._touched
         for i, now in enumerate(sensed):
             if now:
-                self._on[i] += 1
-                self._off[i] = 0
+                on[i] += 1
+                off[i] = 0
                 self._points[i] = tuple(points[i])
                 self._normals[i] = tuple(normals[i])
             else:
-                self._on[i] = 0
-                self._off[i] += 1
-            touching = self._touching[i] or self._on[i] >= p.contact_steps
-            self._touching[i] = touching and self._off[i] < p.loss_steps
-            self._touched[i] = self._touched[i] or self._touching[i]
+                on[i] = 0
+                off[i] += 1
+            touching[i] = (touching[i] or on[i] >= p.contact_steps) and off[i] < p.loss_steps
+            touched[i] = touched[i] or touching[i]
         mean_angle = lift_angle = math.nan
         if all(sensed) and all(self._touching):
             points, normals = np.array(points), np.array(normals)

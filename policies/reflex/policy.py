@@ -31,7 +31,7 @@ from policies.reflex.params import ReflexParams
 from reflex_envs.checks import check_choice
 from reflex_envs.control import FingertipController
 from reflex_envs.envs.grasp_interface import encode_action, encode_velocities
-from reflex_envs.geometry.vec3 import cross3, dot3, sum_rows, total
+from reflex_envs.geometry.vec3 import dot3, sum_rows, total
 
 __all__ = [
     "OBSERVATION_KEYS",
@@ -100,8 +100,9 @@ def rolling_rows(
 ) -> list[list[float]]:
     """:func:`rolling_velocity` of m rows of 3 Python floats, as m lists [rad/s]."""
     rot = fingertip_rot.tolist()
-    roll_rows = [
-        [x / radius for x in cross3(v, n)] for v, n in zip(tangential, normals, strict=True)
+    roll_rows = [  # (v x n) / r, vec3's cross written out
+        [(vy * nz - vz * ny) / radius, (vz * nx - vx * nz) / radius, (vx * ny - vy * nx) / radius]
+        for (vx, vy, vz), (nx, ny, nz) in zip(tangential, normals, strict=True)
     ]
     # The matrix products stay numpy's (BLAS: its summation order is not a loop's, and it
     # depends on the operands' memory order: roll has the Fortran order numpy's cross gives).
@@ -110,11 +111,11 @@ def rolling_rows(
     finger_axis /= np.sqrt(finger_axis @ finger_axis)
     shared = total((roll @ finger_axis).tolist()) / len(roll_rows)
     hand = [shared * a for a in finger_axis.tolist()]
+    hx, hy, hz = hand
     rows = []
-    for w, r in zip(roll_rows, rot, strict=True):
-        flexion = (r[0][1], r[1][1], r[2][1])
-        along = dot3(w, flexion)
-        rows.append([along * f + h for f, h in zip(flexion, hand, strict=True)])
+    for (wx, wy, wz), ((_, fx, _), (_, fy, _), (_, fz, _)) in zip(roll_rows, rot, strict=True):
+        along = 0.0 + wx * fx + wy * fy + wz * fz  # roll . flexion (column 1 of R_i)
+        rows.append([along * fx + hx, along * fy + hy, along * fz + hz])
     return rows
 
 
@@ -161,18 +162,24 @@ def closing_twists(
     pos = as_lists(fingertip_pos)
     touching, touched = decision.touching_flags, decision.touched_flags
     hold = holding_speeds(as_lists(force), params, hold_force) if any(touching) else None
-    centre = [c / len(pos) for c in sum_rows(pos)]
+    m = len(pos)
+    cx, cy, cz = sum_rows(pos)
+    cx, cy, cz = cx / m, cy / m, cz / m
     speed, reclose = params.closing_speed, params.reclosing_speed
     linear = []
-    for i, (x, normal) in enumerate(zip(pos, decision.normal_rows, strict=True)):
+    for i, ((x, y, z), (nx, ny, nz)) in enumerate(zip(pos, decision.normal_rows, strict=True)):
         if touching[i]:
-            linear.append([hold[i] * n for n in normal])
+            h = hold[i]
+            linear.append([h * nx, h * ny, h * nz])
         elif touched[i]:
-            linear.append([reclose * n for n in normal])
-        else:
-            to_centre = [c - xk for c, xk in zip(centre, x, strict=True)]
-            dist = math.sqrt(dot3(to_centre, to_centre))
-            linear.append([speed * (t / dist) if dist > 0.0 else speed * 0.0 for t in to_centre])
+            linear.append([reclose * nx, reclose * ny, reclose * nz])
+        else:  # eq. (2): (cbar - x) / |cbar - x| (0 where it vanishes) times V_c
+            tx, ty, tz = cx - x, cy - y, cz - z
+            dist = math.sqrt(0.0 + tx * tx + ty * ty + tz * tz)
+            if dist > 0.0:
+                linear.append([speed * (tx / dist), speed * (ty / dist), speed * (tz / dist)])
+            else:
+                linear.append([speed * 0.0] * 3)
     return np.array(linear)
 
 
@@ -228,17 +235,24 @@ def adjusting_twists(
     push = p.normal_speed
     linear = np.array(
         [
-            [(t + h * nk) - push * nk for t, nk in zip(v, n, strict=True)]
-            for v, h, n in zip(rows, hold, normals, strict=True)
+            [(tx + h * nx) - push * nx, (ty + h * ny) - push * ny, (tz + h * nz) - push * nz]
+            for (tx, ty, tz), h, (nx, ny, nz) in zip(rows, hold, normals, strict=True)
         ]
     )
 
-    pos = as_lists(fingertip_pos)
+    # u = R_i r_i, w = c_i - x_i, u x w and u . w per fingertip (the vec3 arithmetic, written out)
     u = reference_directions(fingertip_rot, reference_local).tolist()
-    w = [[c - x for c, x in zip(ci, xi, strict=True)] for ci, xi in zip(points, pos, strict=True)]
-    axes = [cross3(ui, wi) for ui, wi in zip(u, w, strict=True)]
-    sines = [math.sqrt(dot3(a, a)) for a in axes]
-    theta = np.arctan2(sines, [dot3(ui, wi) for ui, wi in zip(u, w, strict=True)]).tolist()
+    w, axes, sines, cosines = [], [], [], []
+    for (ux, uy, uz), (cx, cy, cz), (x, y, z) in zip(
+        u, points, as_lists(fingertip_pos), strict=True
+    ):
+        wx, wy, wz = cx - x, cy - y, cz - z
+        ax, ay, az = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        w.append((wx, wy, wz))
+        axes.append((ax, ay, az))
+        sines.append(math.sqrt(0.0 + ax * ax + ay * ay + az * az))
+        cosines.append(0.0 + ux * wx + uy * wy + uz * wz)
+    theta = np.arctan2(sines, cosines).tolist()
     rotate = [t > p.valid_angle for t in theta]
     rolling_alpha = p.rolling_weight if p.rolling > 0.0 else 0.0
     alpha = [1.0 if r else rolling_alpha for r in rotate]

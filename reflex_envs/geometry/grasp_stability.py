@@ -24,18 +24,19 @@ import math
 
 import numpy as np
 
-from reflex_envs.geometry.vec3 import cross3, dot3, sum_rows
+from reflex_envs.geometry.vec3 import Vec3, sum_rows
 
 Array = np.ndarray
 
 _MIN_LEVER = 1e-12  # [m] below this |cbar - c_i| the angle is undefined
 
 
-def _levers(points: list) -> list[list[float]]:
+def _levers(points: list) -> list[tuple[float, float, float]]:
     """cbar - c_i for each contact [m], m rows of 3 (Python floats)."""
     m = len(points)
-    centre = [c / m for c in sum_rows(points)]
-    return [[c - x for c, x in zip(centre, p, strict=True)] for p in points]
+    cx, cy, cz = sum_rows(points)
+    cx, cy, cz = cx / m, cy / m, cz / m
+    return [(cx - x, cy - y, cz - z) for x, y, z in points]
 
 
 def grasp_angles(points: Array, normals: Array) -> Array:
@@ -47,11 +48,13 @@ def grasp_angles(points: Array, normals: Array) -> Array:
             not be unit length.
     """
     points, normals = contact_arrays(points, normals)
-    levers = _levers(points.tolist())
-    rows = normals.tolist()
-    sines = [math.sqrt(dot3(c, c)) for c in map(cross3, rows, levers)]
-    phi = np.arctan2(sines, list(map(dot3, rows, levers)))  # accurate near 0 and pi
-    defined = [math.sqrt(dot3(b, b)) > _MIN_LEVER for b in levers]
+    sines, cosines, defined = [], [], []
+    for (bx, by, bz), (nx, ny, nz) in zip(_levers(points.tolist()), normals.tolist(), strict=True):
+        cx, cy, cz = ny * bz - nz * by, nz * bx - nx * bz, nx * by - ny * bx  # n x b
+        sines.append(math.sqrt(0.0 + cx * cx + cy * cy + cz * cz))
+        cosines.append(0.0 + nx * bx + ny * by + nz * bz)
+        defined.append(math.sqrt(0.0 + bx * bx + by * by + bz * bz) > _MIN_LEVER)
+    phi = np.arctan2(sines, cosines)  # accurate near 0 and pi
     return phi if all(defined) else np.where(defined, phi, 0.5 * np.pi)
 
 
@@ -96,8 +99,8 @@ def cross_finger_gradient_rows(points: list, normals: list) -> list[list[float]]
     d = _lever_gradients(points, normals)
     own = 1.0 / len(d) - 1.0  # the weight of G[i][i]
     return [
-        [s - own * x for s, x in zip(total, d_i, strict=True)]
-        for total, d_i in zip(_weighted_sums(d), d, strict=True)
+        [x - own * dx, y - own * dy, z - own * dz]
+        for (x, y, z), (dx, dy, dz) in zip(_weighted_sums(d), d, strict=True)
     ]
 
 
@@ -132,23 +135,26 @@ def _weighted_sums(d: list[list[float]]) -> list[list[float]]:
     return rows
 
 
-def _angle_lever_gradient(b: list[float], n: list[float]) -> list[float]:
+def _angle_lever_gradient(b: Vec3, n: Vec3) -> Vec3:
     """d phi / d b [rad/m] of phi = angle(n, b): -u / |b|, u the unit vector perpendicular to b
     in the plane of (n, b) toward n; zero at phi = 0 or pi (a minimum or maximum: the
-    direction is undefined) and where |b| or |n| vanishes."""
-    b_len = math.sqrt(dot3(b, b))
-    n_len = math.sqrt(dot3(n, n))
+    direction is undefined) and where |b| or |n| vanishes. Written out per coordinate (the
+    arithmetic of the vec3 helpers, without their call cost)."""
+    bx, by, bz = b
+    nx, ny, nz = n
+    b_len = math.sqrt(0.0 + bx * bx + by * by + bz * bz)
+    n_len = math.sqrt(0.0 + nx * nx + ny * ny + nz * nz)
     if not b_len > _MIN_LEVER or n_len == 0.0:
-        return [0.0, 0.0, 0.0]
-    b_hat = [x / b_len for x in b]
-    n_hat = [x / n_len for x in n]
-    along = dot3(n_hat, b_hat)
-    perp = [x - along * y for x, y in zip(n_hat, b_hat, strict=True)]
-    sin = math.sqrt(dot3(perp, perp))
+        return (0.0, 0.0, 0.0)
+    bx, by, bz = bx / b_len, by / b_len, bz / b_len
+    nx, ny, nz = nx / n_len, ny / n_len, nz / n_len
+    along = 0.0 + nx * bx + ny * by + nz * bz
+    px, py, pz = nx - along * bx, ny - along * by, nz - along * bz
+    sin = math.sqrt(0.0 + px * px + py * py + pz * pz)
     if not sin > 1e-12:
-        return [0.0, 0.0, 0.0]
+        return (0.0, 0.0, 0.0)
     scale = sin * b_len
-    return [-x / scale for x in perp]
+    return (-px / scale, -py / scale, -pz / scale)
 
 
 def contact_arrays(points: Array, normals: Array) -> tuple[Array, Array]:

@@ -34,6 +34,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 # three fingertips: the same arithmetic as the array forms above, bit for bit (numpy sums
 # short rows in order, starting from +0.0, so that a row of -0.0 sums to +0.0).
 Vec3 = tuple[float, float, float] | list[float]
+"""One 3-vector of Python floats."""
 
 
 def dot3(a: Vec3, b: Vec3) -> float:
