@@ -107,11 +107,11 @@ def rolling_rows(
     # The matrix products stay numpy's (BLAS: its summation order is not a loop's, and it
     # depends on the operands' memory order: roll has the Fortran order numpy's cross gives).
     roll = np.array(roll_rows, order="F")
-    finger_axis = np.array(sum_rows([(r[0][0], r[1][0], r[2][0]) for r in rot]))
-    finger_axis /= np.sqrt(finger_axis @ finger_axis)
-    shared = total((roll @ finger_axis).tolist()) / len(roll_rows)
-    hand = [shared * a for a in finger_axis.tolist()]
-    hx, hy, hz = hand
+    axis_sum = np.array(sum_rows([(r[0][0], r[1][0], r[2][0]) for r in rot]))  # R_i's x axes
+    length = math.sqrt(axis_sum @ axis_sum)
+    fx, fy, fz = finger_axis = [a / length for a in axis_sum.tolist()]
+    shared = total((roll @ np.array(finger_axis)).tolist()) / len(roll_rows)
+    hx, hy, hz = shared * fx, shared * fy, shared * fz
     rows = []
     for (wx, wy, wz), ((_, fx, _), (_, fy, _), (_, fz, _)) in zip(roll_rows, rot, strict=True):
         along = 0.0 + wx * fx + wy * fy + wz * fz  # roll . flexion (column 1 of R_i)
