@@ -33,6 +33,11 @@ class Mode(str, Enum):
     """The lift has been requested; it stays requested until the episode ends."""
 
 
+def _as_array(field: str, shape: str) -> property:
+    """A property giving the tuple ``field`` as a new array."""
+    return property(lambda self: np.array(getattr(self, field)), doc=f":attr:`{field}`, {shape}.")
+
+
 class ModeDecision(NamedTuple):
     """One step's mode and the contacts it acts on (world frame).
 
@@ -62,30 +67,11 @@ class ModeDecision(NamedTuple):
     contact; NaN until the window is full (it empties when a contact is lost) and once
     lifting."""
 
-    @property
-    def touching(self) -> np.ndarray:
-        """:attr:`touching_flags`, bool (m,)."""
-        return np.array(self.touching_flags)
-
-    @property
-    def touched(self) -> np.ndarray:
-        """:attr:`touched_flags`, bool (m,)."""
-        return np.array(self.touched_flags)
-
-    @property
-    def points(self) -> np.ndarray:
-        """:attr:`point_rows` [m], (m, 3)."""
-        return np.array(self.point_rows)
-
-    @property
-    def normals(self) -> np.ndarray:
-        """:attr:`normal_rows`, (m, 3)."""
-        return np.array(self.normal_rows)
-
-    @property
-    def sensed(self) -> np.ndarray:
-        """:attr:`sensed_flags`, bool (m,)."""
-        return np.array(self.sensed_flags)
+    touching = _as_array("touching_flags", "bool (m,)")
+    touched = _as_array("touched_flags", "bool (m,)")
+    points = _as_array("point_rows", "[m], (m, 3)")
+    normals = _as_array("normal_rows", "(m, 3)")
+    sensed = _as_array("sensed_flags", "bool (m,)")
 
 
 class ReflexModes:
