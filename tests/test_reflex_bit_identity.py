@@ -198,11 +198,12 @@ def decision(rng: np.random.Generator, m: int) -> ModeDecision:
 
 # ------------------------------------------------------------------------------- the tests
 def test_the_sum_helpers_are_numpys_sums(rng: np.random.Generator) -> None:
-    for m in range(1, 8):
+    for m in range(1, 13):
         for _ in range(N_CASES // 10):
             x = vectors(rng, (m, 3))
             assert same(sum_rows(x.tolist()), x.sum(axis=0))
-            assert same(total(x[:, 0].tolist()), x[:, 0].sum())
+            if m < 8:
+                assert same(total(x[:, 0].tolist()), x[:, 0].sum())
     assert same(sum_rows([(-0.0, -0.0, -0.0)] * 2), np.full((2, 3), -0.0).sum(axis=0))
 
 

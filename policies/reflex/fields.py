@@ -102,7 +102,7 @@ def _tangent_descent(gradient: Rows, normals: Rows, speed: float) -> list[list[f
     s = -speed
     descent = []
     for (gx, gy, gz), (nx, ny, nz) in zip(gradient, normals, strict=True):
-        along = 0.0 + gx * nx + gy * ny + gz * nz  # dot3, written out
+        along = 0.0 + gx * nx + gy * ny + gz * nz  # vec3.dot3, written out
         descent.append([s * (gx - along * nx), s * (gy - along * ny), s * (gz - along * nz)])
     return descent
 

@@ -42,11 +42,6 @@ def dot3(a: Vec3, b: Vec3) -> float:
     return 0.0 + a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def cross3(a: Vec3, b: Vec3) -> list[float]:
-    """a x b, as :func:`cross` of one row."""
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-
-
 def total(values: Sequence[float]) -> float:
     """Sum of fewer than 8 floats, as numpy's ``sum`` of such a vector (in order, from +0.0;
     numpy sums 8 or more pairwise)."""
@@ -57,7 +52,8 @@ def total(values: Sequence[float]) -> float:
 
 
 def sum_rows(rows: Sequence[Vec3]) -> list[float]:
-    """The column sums of m < 8 rows of 3, as numpy's ``sum(axis=0)`` of an (m, 3) array."""
+    """The column sums of m rows of 3, as numpy's ``sum(axis=0)`` of an (m, 3) array (which
+    adds the rows in order, from +0.0, for any m)."""
     x = y = z = 0.0
     for a, b, c in rows:
         x += a
