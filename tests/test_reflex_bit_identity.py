@@ -17,6 +17,7 @@ import reflex_envs  # noqa: F401
 from policies import ReflexParams, ReflexPolicy
 from policies.reflex import fields, policy
 from policies.reflex.modes import ModeDecision, ReflexModes
+from policies.reflex.virtual_fingers import SideAngles, SideField, side_contacts
 from reflex_envs.envs.grasp_interface import encode_action, encode_velocities
 from reflex_envs.geometry import (
     cross_finger_gradient,
@@ -141,6 +142,38 @@ def ref_adjusting_twists(d, pos, rot, force, reference_local, radius, field, p, 
         )
         angular[rotate] = eq5[rotate]
     return linear, angular, tuple(a * radius * radius for a in alpha)
+
+
+def ref_side_contacts(points, normals, opposition):
+    unit = normals / np.maximum(norm(normals), 1e-12)[:, None]
+    centres = np.stack(
+        [
+            points[side[0]] if len(side) == 1 else points[list(side)].mean(axis=0)
+            for side in opposition
+        ]
+    )
+    sums = np.stack([unit[list(side)].sum(axis=0) for side in opposition])
+    length = norm(sums)[:, None]
+    side_normals = np.divide(sums, length, out=np.zeros_like(sums), where=length > 1e-12)
+    return centres, side_normals
+
+
+def ref_side_angles(points, normals, opposition):
+    centres, side_normals = ref_side_contacts(points, normals, opposition)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        angles = ref_grasp_angles(centres, side_normals)
+    return np.where(norm(side_normals) > 0.0, angles, np.pi / 2)
+
+
+def ref_side_field(points, normals, speed, field, opposition):
+    centres, side_normals = ref_side_contacts(points, normals, opposition)
+    if not np.all(norm(side_normals) > 0.0):
+        return np.zeros_like(points, dtype=float)
+    side_velocity = field(centres, side_normals, speed)
+    velocity = np.empty_like(points, dtype=float)
+    for side, v in zip(opposition, side_velocity, strict=True):
+        velocity[list(side)] = v
+    return ref_tangent_projection(velocity, normals)
 
 
 # ------------------------------------------------------------------------------ the inputs
@@ -275,6 +308,24 @@ def test_rolling_velocity_is_the_numpy_one(rng: np.random.Generator) -> None:
             assert same(
                 policy.rolling_velocity(t, n, rot, 0.01), ref_rolling_velocity(t, n, rot, 0.01)
             )
+
+
+@pytest.mark.parametrize("opposition", [((0, 2), (1,)), ((0,), (1,))], ids=["2+1", "1+1"])
+def test_virtual_fingers_are_the_numpy_ones(rng: np.random.Generator, opposition) -> None:
+    m = 1 + max(max(side) for side in opposition)
+    angles = SideAngles(opposition)
+    for k in range(N_CASES):
+        points, normals = contacts(rng, m)
+        if k % 5 == 0:
+            normals[opposition[0][-1]] = -normals[opposition[0][0]]  # a side's normals cancel
+        assert same(
+            side_contacts(points, normals, opposition),
+            ref_side_contacts(points, normals, opposition),
+        )
+        assert same(angles(points, normals), ref_side_angles(points, normals, opposition))
+        field = FIELDS[k % 2]
+        expected = ref_side_field(points, normals, 0.003, field, opposition)
+        assert same(SideField(field, opposition)(points, normals, 0.003), expected)
 
 
 def test_the_velocity_action_is_the_clipped_encoding(rng: np.random.Generator) -> None:

@@ -97,14 +97,20 @@ def cfgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
 
 
 def _tangent_descent(gradient: Rows, normals: Rows, speed: float) -> list[list[float]]:
-    """-speed (I - n_i n_i^T) g_i [m/s] per row: :func:`tangent_projection`'s arithmetic on
-    Python floats (numpy's per-call cost dominates on a few rows)."""
+    """-speed (I - n_i n_i^T) g_i [m/s] per row, as the numpy expression
+    ``-speed * tangent_projection(g, n)``."""
     s = -speed
-    descent = []
-    for (gx, gy, gz), (nx, ny, nz) in zip(gradient, normals, strict=True):
-        along = 0.0 + gx * nx + gy * ny + gz * nz  # vec3.dot3, written out
-        descent.append([s * (gx - along * nx), s * (gy - along * ny), s * (gz - along * nz)])
-    return descent
+    return [[s * x, s * y, s * z] for x, y, z in tangent_rows(gradient, normals)]
+
+
+def tangent_rows(vectors: Rows, normals: Rows) -> list[list[float]]:
+    """:func:`tangent_projection` on m rows of 3 Python floats, as m lists (its arithmetic
+    written out: numpy's per-call cost dominates on a few rows)."""
+    out = []
+    for (vx, vy, vz), (nx, ny, nz) in zip(vectors, normals, strict=True):
+        along = 0.0 + vx * nx + vy * ny + vz * nz  # vec3.dot3, written out
+        out.append([vx - along * nx, vy - along * ny, vz - along * nz])
+    return out
 
 
 def spread_cfgd_velocity(

@@ -18,16 +18,17 @@ other along their normals, e.g. a thumb centred opposite the two fingers on a bo
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from policies.reflex.adjustment import Field
-from policies.reflex.fields import tangent_projection
-from reflex_envs.envs.grasp_axis import Opposition, side_centre
+from policies.reflex.adjustment import FIELD_ROWS, Field
+from policies.reflex.fields import tangent_rows
+from reflex_envs.envs.grasp_axis import Opposition
 from reflex_envs.geometry import grasp_angles
-from reflex_envs.geometry.vec3 import norm
+from reflex_envs.geometry.vec3 import sum_rows
 
 Angles = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """``(points (m, 3) [m], normals (m, 3)) -> angles [rad]`` whose mean the lift criterion tests."""
@@ -40,11 +41,30 @@ def side_contacts(
 
     A side whose unit normals cancel keeps a zero normal (its angle is then pi/2, no gradient).
     """
-    unit = normals / np.maximum(norm(normals), 1e-12)[:, None]
-    centres = np.stack([side_centre(points, side) for side in opposition])
-    sums = np.stack([unit[list(side)].sum(axis=0) for side in opposition])
-    length = norm(sums)[:, None]
-    side_normals = np.divide(sums, length, out=np.zeros_like(sums), where=length > 1e-12)
+    centres, side_normals = side_contact_rows(points.tolist(), normals.tolist(), opposition)
+    return np.array(centres), np.array(side_normals)
+
+
+def side_contact_rows(
+    points: list, normals: list, opposition: Opposition
+) -> tuple[list[list[float]], list[list[float]]]:
+    """:func:`side_contacts` on m rows of 3 Python floats, as two lists of two rows: the
+    arithmetic of :func:`~reflex_envs.envs.grasp_axis.side_centre` (the mean of a side's
+    rows) and of the unit normals' normalised sum, written out."""
+    unit = []
+    for nx, ny, nz in normals:
+        length = max(math.sqrt(0.0 + nx * nx + ny * ny + nz * nz), 1e-12)
+        unit.append((nx / length, ny / length, nz / length))
+    centres, side_normals = [], []
+    for side in opposition:
+        if len(side) == 1:
+            centres.append(list(points[side[0]]))
+        else:
+            centres.append([c / len(side) for c in sum_rows([points[i] for i in side])])
+        sx, sy, sz = sum_rows([unit[i] for i in side])
+        length = math.sqrt(0.0 + sx * sx + sy * sy + sz * sz)
+        big = length > 1e-12
+        side_normals.append([sx / length, sy / length, sz / length] if big else [0.0] * 3)
     return centres, side_normals
 
 
@@ -56,8 +76,12 @@ class SideAngles:
     opposition: Opposition
 
     def __call__(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
-        centres, side_normals = side_contacts(points, normals, self.opposition)
-        return np.where(norm(side_normals) > 0.0, grasp_angles(centres, side_normals), np.pi / 2)
+        opposition = self.opposition
+        centres, side_normals = side_contact_rows(points.tolist(), normals.tolist(), opposition)
+        angles = grasp_angles(np.array(centres), np.array(side_normals))
+        if all(any(n) for n in side_normals):  # no side's normals cancel
+            return angles
+        return np.where([any(n) for n in side_normals], angles, np.pi / 2)
 
 
 @dataclass(frozen=True)
@@ -70,11 +94,17 @@ class SideField:
     opposition: Opposition
 
     def __call__(self, points: np.ndarray, normals: np.ndarray, speed: float) -> np.ndarray:
-        centres, side_normals = side_contacts(points, normals, self.opposition)
-        if not np.all(norm(side_normals) > 0.0):
+        normal_rows = normals.tolist()
+        centres, side_normals = side_contact_rows(points.tolist(), normal_rows, self.opposition)
+        if not all(any(n) for n in side_normals):
             return np.zeros_like(points, dtype=float)
-        side_velocity = self.field(centres, side_normals, speed)
-        velocity = np.empty_like(points, dtype=float)
+        field_rows = FIELD_ROWS.get(self.field)
+        if field_rows is None:
+            side_velocity = self.field(np.array(centres), np.array(side_normals), speed).tolist()
+        else:
+            side_velocity = field_rows(centres, side_normals, speed)
+        velocity = [None] * len(normal_rows)
         for side, v in zip(self.opposition, side_velocity, strict=True):
-            velocity[list(side)] = v
-        return tangent_projection(velocity, normals)
+            for i in side:
+                velocity[i] = v
+        return np.array(tangent_rows(velocity, normal_rows))
