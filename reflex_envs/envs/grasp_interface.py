@@ -116,13 +116,11 @@ def encode_action(qdot_fraction: np.ndarray, lift: bool) -> np.ndarray:
 
 def encode_velocities(qdot: np.ndarray, v_max: np.ndarray, lift: bool) -> np.ndarray:
     """``encode_action(clip(qdot / v_max, -1, 1), lift)`` for finite joint velocities ``qdot``
-    [rad/s] (n,) and their limits ``v_max`` [rad/s] (n,): the same float64 arithmetic, written
-    into the float32 action directly."""
+    [rad/s] (n,) and their limits ``v_max`` [rad/s] (n,): the same float64 arithmetic, stored in
+    the float32 action without encode_action's checks."""
     n = len(v_max)
     action = np.empty(n + 1, dtype=np.float32)
-    fraction = np.divide(qdot, v_max)
-    np.maximum(fraction, -1.0, out=fraction)
-    np.minimum(fraction, 1.0, out=action[:n])  # float64 minimum, rounded to float32 on store
+    action[:n] = np.minimum(np.maximum(qdot / v_max, -1.0), 1.0)  # np.clip without its dispatch
     action[n] = 1.0 if lift else -1.0
     return action
 
