@@ -227,6 +227,6 @@ class ReflexPolicy:
             )
         else:
             linear = closing_twists(decision, pos, force, self.params, hold_force)
-            angular, weights = None, (0.0,) * len(pos)
+            angular, weights = None, None  # no angular terms
         result = hand.controller.track(obs.qpos, linear, angular, weights)
         return encode_velocities(result.qdot, hand.v_max, lift=False)
