@@ -12,18 +12,24 @@ speed is V_a |grad| = V_a / |c_2 - c_1| for two fingers.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from reflex_envs.geometry import (
+    contact_arrays,
     cross_finger_gradient,
+    cross_finger_gradient_rows,
     grasp_angle_gradients,
     separation_barrier_gradient,
     spread_gradient,
-    stability_gradient,
+    stability_gradient_rows,
 )
 from reflex_envs.geometry.vec3 import cross, dot, norm
 
 Array = np.ndarray
+Rows = Sequence[Sequence[float]]
+"""m rows of 3 Python floats (lists or tuples), world frame."""
 
 SPREAD_WEIGHT = 0.3
 """w of :func:`spread_cfgd_velocity` (dimensionless: S's gradient and the angles' gradients
@@ -65,7 +71,8 @@ def pgd_velocity(points: Array, normals: Array, speed: float) -> Array:
         normals: unit contact normals n_i (into the object), shape ``(m, 3)``.
         speed: V_a [m^2/s].
     """
-    return -speed * tangent_projection(stability_gradient(points, normals), normals)
+    points, normals = contact_arrays(points, normals)
+    return np.array(pgd_rows(points.tolist(), normals.tolist(), speed))
 
 
 def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
@@ -75,7 +82,35 @@ def cfgd_velocity(points: Array, normals: Array, speed: float) -> Array:
     grad_{c_i} phi_j; for two fingers x1 follows -grad_{c_1} phi_2, x2 follows -grad_{c_2} phi_1.
     Arguments as in :func:`pgd_velocity`.
     """
-    return -speed * tangent_projection(cross_finger_gradient(points, normals), normals)
+    points, normals = contact_arrays(points, normals)
+    return np.array(cfgd_rows(points.tolist(), normals.tolist(), speed))
+
+
+def pgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
+    """:func:`pgd_velocity` on m rows of 3 Python floats (unchecked), as m lists [m/s]."""
+    return _tangent_descent(stability_gradient_rows(points, normals), normals, speed)
+
+
+def cfgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
+    """:func:`cfgd_velocity` on m rows of 3 Python floats (unchecked), as m lists [m/s]."""
+    return _tangent_descent(cross_finger_gradient_rows(points, normals), normals, speed)
+
+
+def _tangent_descent(gradient: Rows, normals: Rows, speed: float) -> list[list[float]]:
+    """-speed (I - n_i n_i^T) g_i [m/s] per row, as the numpy expression
+    ``-speed * tangent_projection(g, n)``."""
+    s = -speed
+    return [[s * x, s * y, s * z] for x, y, z in tangent_rows(gradient, normals)]
+
+
+def tangent_rows(vectors: Rows, normals: Rows) -> list[list[float]]:
+    """:func:`tangent_projection` on m rows of 3 Python floats, as m lists (its arithmetic
+    written out: numpy's per-call cost dominates on a few rows)."""
+    out = []
+    for (vx, vy, vz), (nx, ny, nz) in zip(vectors, normals, strict=True):
+        along = 0.0 + vx * nx + vy * ny + vz * nz  # vec3.dot3, written out
+        out.append([vx - along * nx, vy - along * ny, vz - along * nz])
+    return out
 
 
 def spread_cfgd_velocity(
@@ -178,6 +213,16 @@ def with_normal_push(velocity: Array, normals: Array, speed: float) -> Array:
     return velocity - speed * normals
 
 
+def reference_directions(fingertip_rot: Array, reference_local: Array) -> Array:
+    """u_i = R_i (x_{i,r} - x_i) [m], world frame, shape ``(m, 3)``: the reference points as
+    seen from the sphere centres (``reference_local`` of shape ``(3,)`` or ``(m, 3)``)."""
+    shape = (len(fingertip_rot), 3)
+    local = reference_local
+    if np.shape(local) != shape:
+        local = np.broadcast_to(local, shape)
+    return np.einsum("mij,mj->mi", fingertip_rot, local)
+
+
 def contact_offset_angle(
     fingertip_pos: Array, fingertip_rot: Array, contact_points: Array, reference_local: Array
 ) -> Array:
@@ -189,9 +234,7 @@ def contact_offset_angle(
         contact_points: contact points c_i [m], world frame, shape ``(m, 3)``.
         reference_local: x_{i,r} - x_i in the fingertip frame [m], shape ``(3,)`` or ``(m, 3)``.
     """
-    u = np.einsum(
-        "mij,mj->mi", fingertip_rot, np.broadcast_to(reference_local, fingertip_pos.shape)
-    )
+    u = reference_directions(fingertip_rot, reference_local)
     w = contact_points - fingertip_pos
     return np.arctan2(norm(cross(u, w)), dot(u, w))
 
@@ -212,9 +255,7 @@ def orientation_velocity(
     direction of eq. (5)'s -W [d theta / dR R^T]_vec. It is zero where theta_i is 0 or pi.
     Arguments as in :func:`contact_offset_angle`, plus ``speed`` W [rad/s].
     """
-    u = np.einsum(
-        "mij,mj->mi", fingertip_rot, np.broadcast_to(reference_local, fingertip_pos.shape)
-    )
+    u = reference_directions(fingertip_rot, reference_local)
     w = contact_points - fingertip_pos
     axis = cross(u, w)
     length = norm(axis)[:, None]

@@ -1,10 +1,12 @@
 """The paper's reflex controller as a policy for the Grasp envs, acting on the observation alone.
 
 Per observation: the mode (:class:`~policies.reflex.modes.ReflexModes`), the desired fingertip
-twists of that mode (:func:`closing_twists`, :func:`adjusting_twists`), joint velocities from
+twists of that mode (:mod:`policies.reflex.twists`), joint velocities from
 the joint-space QP of eq. (6) (:class:`~reflex_envs.control.FingertipController`), and the
 action ``clip(qdot / v_max, -1, 1)`` with the lift flag set once the lift is requested
-(:func:`~reflex_envs.envs.grasp_interface.encode_action`).
+(:func:`~reflex_envs.envs.grasp_interface.encode_action`). One observation of float32 entries,
+as the envs give it, takes a fast path: checked as one float64 vector
+(:meth:`~reflex_envs.envs.validation.ObservationCheck.flat`) and read as Python floats.
 """
 
 from __future__ import annotations
@@ -12,17 +14,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-import mujoco
 import numpy as np
 
-from policies.reflex.adjustment import M_CONTACT_VARIANTS, METHODS, Field
-from policies.reflex.fields import (
-    closing_velocity,
-    contact_offset_angle,
-    normal_closing_velocity,
-    orientation_velocity,
-    with_normal_push,
-)
+from policies.reflex.adjustment import M_CONTACT_VARIANTS, METHODS
 from policies.reflex.grip import HoldForce
 from policies.reflex.hand import (
     DEFAULT_FINGERTIPS,
@@ -33,10 +27,18 @@ from policies.reflex.hand import (
 )
 from policies.reflex.modes import Mode, ModeDecision, ReflexModes
 from policies.reflex.params import ReflexParams
+from policies.reflex.twists import (
+    adjusting_twists,
+    closing_twists,
+    holding_speed,
+    normal_force,
+    normal_forces,
+    quat_to_rotation,
+    rolling_velocity,
+)
 from reflex_envs.checks import check_choice
 from reflex_envs.control import FingertipController
-from reflex_envs.envs.grasp_interface import encode_action
-from reflex_envs.geometry.vec3 import cross, dot, norm
+from reflex_envs.envs.grasp_interface import encode_action, encode_velocities
 
 __all__ = [
     "OBSERVATION_KEYS",
@@ -48,156 +50,6 @@ __all__ = [
     "quat_to_rotation",
     "rolling_velocity",
 ]
-
-
-def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
-    """Rotation matrices (m, 3, 3) from unit quaternions (m, 4), wxyz."""
-    quat = np.ascontiguousarray(quat, dtype=float)
-    rot = np.empty((len(quat), 9))
-    for q, r in zip(quat, rot, strict=True):
-        mujoco.mju_quat2Mat(r, q)
-    return rot.reshape(-1, 3, 3)
-
-
-def normal_force(force: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """Sensed normal force [N] per fingertip, positive when pressed; 0 without a contact point.
-
-    Args:
-        force: Force on each fingertip, fingertip frame [N], (m, 3).
-        point: Contact point on each sphere, fingertip frame [m], (m, 3).
-    """
-    length = norm(point)
-    inward = -dot(force, point)
-    return np.divide(inward, length, out=np.zeros_like(inward), where=length > 0)
-
-
-def rolling_velocity(
-    tangential: np.ndarray, normals: np.ndarray, fingertip_rot: np.ndarray, radius: float
-) -> np.ndarray:
-    """Angular velocities [rad/s, world] that roll the fingertips along their sliding motion.
-
-    A sphere of radius r whose centre moves at v (tangential) rolls without slip on a still
-    surface of normal n at omega = (v x n) / r. Only what the hand can do without sweeping the
-    arm is kept: each finger's own rotation about its flexion axis (fingertip frame y), and one
-    rotation of the whole hand about the mean finger axis (fingertip frame x) shared by all m.
-
-    Args:
-        tangential: Fingertip velocities in the contact tangent planes [m/s], (m, 3).
-        normals: Unit contact normals (into the object), (m, 3).
-        fingertip_rot: Orientations R_i (fingertip -> world), (m, 3, 3).
-        radius: Fingertip sphere radius r [m].
-    """
-    roll = cross(tangential, normals) / radius
-    flexion = fingertip_rot[:, :, 1]
-    finger_axis = fingertip_rot[:, :, 0].sum(axis=0)
-    finger_axis /= np.sqrt(finger_axis @ finger_axis)
-    own = dot(roll, flexion)[:, None] * flexion
-    return own + (roll @ finger_axis).mean() * finger_axis
-
-
-def holding_speed(
-    force: np.ndarray, params: ReflexParams, target: float | None = None
-) -> np.ndarray:
-    """Speed [m/s] along n_i, inward positive, that regulates each contact's normal force to
-    ``target`` [N] (None: ``squeeze_force``; see :class:`~policies.reflex.grip.HoldForce`):
-    ``clip(squeeze_gain (target - F_i), +-squeeze_speed_max)``."""
-    p = params
-    limit = p.squeeze_speed_max
-    gain = p.squeeze_gain
-    target = p.squeeze_force if target is None else target
-    return np.array([max(-limit, min(limit, gain * (target - f))) for f in force.tolist()])
-
-
-def closing_twists(
-    decision: ModeDecision,
-    fingertip_pos: np.ndarray,
-    force: np.ndarray,
-    params: ReflexParams,
-    hold_force: float | None = None,
-) -> np.ndarray:
-    """Fingertip linear velocities [m/s, world] (m, 3) of gripper closing.
-
-    A fingertip that has never touched follows eq. (2) toward the centroid at
-    ``closing_speed``; one that has touched closes along its retained normal, eq. (3), at
-    ``reclosing_speed``; one that touches now holds ``hold_force`` [N] (None:
-    ``squeeze_force``) along its normal.
-
-    Args:
-        decision: This step's contacts (touching, touched, retained normals).
-        fingertip_pos: Sphere centres x_i [m], (m, 3).
-        force: Sensed normal force per fingertip [N], (m,).
-        params: Speeds.
-    """
-    linear = closing_velocity(fingertip_pos, params.closing_speed)
-    normals = decision.normals
-    if decision.touched.any():
-        reclose = normal_closing_velocity(normals, params.reclosing_speed)
-        linear = np.where(decision.touched[:, None], reclose, linear)
-    if decision.touching.any():
-        hold = holding_speed(force, params, hold_force)[:, None] * normals
-        linear = np.where(decision.touching[:, None], hold, linear)
-    return linear
-
-
-def adjusting_twists(
-    decision: ModeDecision,
-    fingertip_pos: np.ndarray,
-    fingertip_rot: np.ndarray,
-    force: np.ndarray,
-    reference_local: np.ndarray,
-    radius: float,
-    field: Field,
-    params: ReflexParams,
-    hold_force: float | None = None,
-) -> tuple[np.ndarray, np.ndarray | None, tuple[float, ...]]:
-    """Desired fingertip twists of grasp adjustment (world frame) and the QP's angular weights.
-
-    Linear: ``field`` (eq. 4 or 8) on the retained contacts, capped at ``adjust_speed_max``,
-    plus :func:`holding_speed` and eq. (10) along n_i. Angular: ``rolling`` x
-    :func:`rolling_velocity`, replaced by eq. (5) where theta_i > delta (alpha_i = 1). Angular
-    residuals are weighted alpha_i r^2 (r the fingertip radius), so that the angular term counts
-    in surface speed [m/s] like the linear one.
-
-    Args:
-        decision: This step's retained contacts c_i, n_i.
-        fingertip_pos: Sphere centres x_i [m], (m, 3).
-        fingertip_rot: Orientations R_i (fingertip -> world), (m, 3, 3).
-        force: Sensed normal force per fingertip [N], (m,).
-        reference_local: x_{i,r} - x_i in each fingertip frame [m], (m, 3).
-        radius: Fingertip sphere radius r [m].
-        field: The adjustment field, ``(points, normals, V_a) -> velocities``.
-        params: Speeds and thresholds.
-        hold_force: Normal force [N] to hold (None: ``squeeze_force``).
-
-    Returns:
-        Linear velocities [m/s] (m, 3), angular velocities [rad/s] (m, 3) or None, and the QP
-        weights of the angular terms [(m/s)^2 per (rad/s)^2].
-    """
-    p = params
-    points, normals = decision.points, decision.normals
-    tangential = field(points, normals, p.adjust_speed)
-    peak = float(norm(tangential).max())
-    if peak > p.adjust_speed_max:
-        tangential *= p.adjust_speed_max / peak
-    hold = holding_speed(force, p, hold_force)[:, None] * normals
-    linear = with_normal_push(tangential + hold, normals, p.normal_speed)
-
-    theta = contact_offset_angle(fingertip_pos, fingertip_rot, points, reference_local)
-    rotate = (theta > p.valid_angle).tolist()
-    rolling_alpha = p.rolling_weight if p.rolling > 0.0 else 0.0
-    alpha = [1.0 if r else rolling_alpha for r in rotate]
-    if not any(alpha):
-        return linear, None, (0.0,) * len(alpha)
-    if p.rolling > 0.0:  # the field is tangent already (eq. 4 and 8 project it)
-        angular = p.rolling * rolling_velocity(tangential, normals, fingertip_rot, radius)
-    else:
-        angular = np.zeros_like(linear)
-    if any(rotate):
-        eq5 = orientation_velocity(
-            fingertip_pos, fingertip_rot, points, reference_local, p.rotation_speed
-        )
-        angular[rotate] = eq5[rotate]
-    return linear, angular, tuple(a * radius * radius for a in alpha)
 
 
 class ReflexPolicy:
@@ -304,17 +156,19 @@ class ReflexPolicy:
         ValueError (TypeError for a non-numeric one) naming it, and the policy's state is left
         as it was.
         """
-        m = self._m if self._fixed else fingertips_in(observation, self._m)
-        hand = self._hand(m)
-        obs, batch = hand.check(observation)
-        self._m = m
-        batched = batch is not None
-        n = batch if batched else 1
+        hand = self._hand(self._m)
+        flat = hand.check.flat(observation)  # one float observation: the fast path
+        if flat is None:
+            hand, flats, batched = self._checked(observation)
+        else:
+            flats, batched = [flat], False
+        n = len(flats)
         if episode_start is not None and np.size(episode_start) != n:
             raise ValueError(
                 f"episode_start must have one entry per observation ({n}), "
                 f"got shape {np.shape(episode_start)}"
             )
+        m = hand.n_fingertips
         adjust = hand.field is not None
         for k in range(n):
             if k == len(self._modes):
@@ -330,27 +184,40 @@ class ReflexPolicy:
                     self._modes[k].reset()
                     self._grips[k].reset()
         if not batched:
-            return self._act(hand, obs, 0), state
-        batch_obs = ({k: v[i] for k, v in obs.items()} for i in range(n))
-        return np.stack([self._act(hand, o, i) for i, o in enumerate(batch_obs)]), state
+            return self._act(hand, flats[0], 0), state
+        return np.stack([self._act(hand, f, i) for i, f in enumerate(flats)]), state
 
-    def _act(self, hand: PolicyHand, obs: dict[str, np.ndarray], env: int) -> np.ndarray:
-        decision = self._modes[env].update(
-            obs["tactile_prob"], obs["contact_point"], obs["contact_normal"]
-        )
+    def _checked(self, observation: Any) -> tuple[PolicyHand, list[np.ndarray], bool]:
+        """The general path of :meth:`predict`: the hand of the observation's m, its checked
+        observations (one, or each of the batch) as the flat float64 vectors of
+        :meth:`~reflex_envs.envs.validation.ObservationCheck.flat`, and whether it is a batch;
+        an error is raised before any state changes."""
+        m = self._m if self._fixed else fingertips_in(observation, self._m)
+        hand = self._hand(m)
+        obs, batch = hand.check(observation)
+        self._m = m
+        arrays = [obs[key] for key in OBSERVATION_KEYS]
+        if batch is None:
+            return hand, [np.concatenate(arrays, axis=None)], False
+        flats = [np.concatenate([a[i] for a in arrays], axis=None) for i in range(batch)]
+        return hand, flats, True
+
+    def _act(self, hand: PolicyHand, flat: np.ndarray, env: int) -> np.ndarray:
+        obs = hand.read(flat)
+        decision = self._modes[env].update(obs.tactile_prob, obs.contact_point, obs.contact_normal)
         self.last_decisions[env] = decision
         if decision.mode is Mode.LIFTING:
             return encode_action(np.zeros(hand.n_joints), lift=True)
-        pos = obs["fingertip_pos"]
-        force = normal_force(obs["tactile_force"], obs["tactile_point"])
+        pos = obs.fingertip_pos
+        force = normal_forces(obs.tactile_force, obs.tactile_point)
         hold_force = None  # squeeze_force; vanilla never raises it
         if hand.field is not None and self.params.squeeze_detect_margin > 0.0:
-            hold_force = self._grips[env].update(decision.sensed, force)
+            hold_force = self._grips[env].update(decision.sensed_flags, force)
         if decision.mode is Mode.ADJUSTING:
             linear, angular, weights = adjusting_twists(
                 decision,
                 pos,
-                quat_to_rotation(obs["fingertip_quat"]),
+                quat_to_rotation(obs.fingertip_quat),
                 force,
                 hand.reference_local,
                 hand.radius,
@@ -360,8 +227,6 @@ class ReflexPolicy:
             )
         else:
             linear = closing_twists(decision, pos, force, self.params, hold_force)
-            angular, weights = None, (0.0,) * len(pos)
-        result = hand.controller.track(obs["qpos"], linear, angular, weights)
-        # min(max(.)) is np.clip's arithmetic without its dispatch (qdot is finite)
-        fraction = np.minimum(np.maximum(result.qdot / hand.v_max, -1.0), 1.0)
-        return encode_action(fraction, lift=False)
+            angular, weights = None, None  # no angular terms
+        result = hand.controller.track(obs.qpos, linear, angular, weights)
+        return encode_velocities(result.qdot, hand.v_max, lift=False)
