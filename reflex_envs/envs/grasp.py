@@ -54,7 +54,12 @@ from reflex_envs.sim.objects import (
     ObjectSpec,
     add_object,
 )
-from reflex_envs.sim.physics import PhysicsDiverged, hold_configuration, step_joint_velocity
+from reflex_envs.sim.physics import (
+    PhysicsDiverged,
+    hold_configuration,
+    state_key,
+    step_joint_velocity,
+)
 from reflex_envs.sim.robot import TWO_FINGER, ArmHand, RobotInfo, arm_hand_named
 from reflex_envs.sim.scene import build_controller_model, robot_scene_spec
 
@@ -270,8 +275,9 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         hold_configuration(self.model, self.data, self.robot)
         for _ in range(self.config.settle_steps):
             step_joint_velocity(self.model, self.data, self.robot, np.zeros(self.robot.nq),
-                                self.config.substeps)  # fmt: skip
+                                self.config.substeps, forwarded=True)  # fmt: skip
         self.data.time = 0.0
+        self._forwarded = state_key(self.data)
         self.sensor.reset(np.random.default_rng(rng.integers(2**63)))
         self._lift: LiftRun | None = None
         self._lift_metrics: dict[str, Any] = {}
@@ -340,10 +346,14 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             qdot = self._lift_command()
         else:
             qdot = qdot_fraction * self.robot.v_max
+        # The last step left data forwarded, unless its state was changed from outside since.
+        forwarded = state_key(self.data) == self._forwarded
         try:
-            step_joint_velocity(self.model, self.data, self.robot, qdot, self.config.substeps)
+            step_joint_velocity(self.model, self.data, self.robot, qdot, self.config.substeps,
+                                forwarded)  # fmt: skip
         except PhysicsDiverged as exc:
             return self._end_diverged(str(exc))
+        self._forwarded = state_key(self.data)
         ideal = ideal_reading(self.model, self.data, self.robot)
         self._reading = self.sensor(ideal, float(self.data.time))
         self._obs = grasp_observation(self.data, self.robot, self._reading)

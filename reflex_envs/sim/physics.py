@@ -14,6 +14,7 @@ _MAX_SPEED = 100.0
 
 
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+_RK4 = int(mujoco.mjtIntegrator.mjINT_RK4)
 
 
 class PhysicsDiverged(RuntimeError):
@@ -28,23 +29,40 @@ def hold_configuration(model: mujoco.MjModel, data: mujoco.MjData, robot: RobotI
     mujoco.mj_forward(model, data)
 
 
+def state_key(data: mujoco.MjData) -> bytes:
+    """``qpos`` and ``qvel`` as bytes: a changed key means the state was changed (for
+    :func:`step_joint_velocity`'s ``forwarded``)."""
+    return data.qpos.tobytes() + data.qvel.tobytes()
+
+
 def step_joint_velocity(
     model: mujoco.MjModel,
     data: mujoco.MjData,
     robot: RobotInfo,
     qdot: np.ndarray,
     substeps: int,
+    forwarded: bool = False,
 ) -> None:
     """Track ``qdot`` [rad/s] for ``substeps`` physics steps, then recompute the final state.
 
     Each joint's intvelocity actuator integrates the command into a position target (clamped to
     the joint range) and tracks it with PD gains and effort limits from the MJCF; gravity is
     compensated. Raises :class:`PhysicsDiverged` instead of returning NaN state.
+
+    ``forwarded``: ``data`` holds ``mj_forward``'s results for its current state on ``model``
+    (nothing changed since, as after this function or :func:`hold_configuration`). The first
+    substep then starts at ``mj_step2``, skipping the position and velocity stages (collision,
+    kinematics, inertia) that ``mj_step`` would recompute from the same state: the same
+    operations on the same values, so the same result bit for bit, about 12 us less. Not with
+    RK4 (``mj_step2`` integrates with Euler) or a control callback (``mj_step1`` calls it).
     """
     data.ctrl[robot.actuator_ids] = qdot
     bad_qacc = data.warning[_BADQACC]
     bad_before = bad_qacc.number
     step = mujoco.mj_step
+    if forwarded and model.opt.integrator != _RK4 and mujoco.get_mjcb_control() is None:
+        mujoco.mj_step2(model, data)
+        substeps -= 1
     for _ in range(substeps):
         step(model, data)
     mujoco.mj_forward(model, data)  # positions, contacts and forces of the final state
