@@ -19,11 +19,12 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import SubprocVecEnv, VecEnv, VecNormalize
 
 from reflex_envs.envs.wrappers import WrapperSpec, action_maps, wrap
 from reflex_envs.learned import LearnedPolicy, ObservationNormalizer, save
 from reflex_envs.training.config import algorithm_kwargs, wrapper_specs
+from reflex_envs.training.vec_env import FlatVecNormalize, ShallowDummyVecEnv
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
 
@@ -52,13 +53,14 @@ def env_factory(env_id: str, env_kwargs: dict, specs: list[WrapperSpec]) -> Call
 
 
 def vec_env(args: argparse.Namespace, specs: list[WrapperSpec], n: int, kind: str) -> VecEnv:
-    """``n`` wrapped envs in one process (``"dummy"``) or one each (``"subproc"``), behind
-    VecNormalize unless ``--no-normalize``."""
+    """``n`` wrapped envs in one process (``"dummy"``: :class:`ShallowDummyVecEnv`) or one each
+    (``"subproc"``), behind VecNormalize (:class:`FlatVecNormalize`) unless ``--no-normalize``.
+    Both train the same model bit for bit."""
     make = env_factory(args.env, args.env_kwargs, specs)
-    venv = (SubprocVecEnv if kind == "subproc" and n > 1 else DummyVecEnv)([make] * n)
+    venv = (SubprocVecEnv if kind == "subproc" and n > 1 else ShallowDummyVecEnv)([make] * n)
     if not args.normalize:
         return venv
-    return VecNormalize(venv, norm_obs=True, norm_reward=args.norm_reward, gamma=args.gamma)
+    return FlatVecNormalize(venv, norm_obs=True, norm_reward=args.norm_reward, gamma=args.gamma)
 
 
 def build_model(args: argparse.Namespace, venv: VecEnv) -> BaseAlgorithm:
