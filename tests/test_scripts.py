@@ -80,9 +80,13 @@ BENCH_DENOMINATORS = {
     "solver_cone=pyramidal_us": "solver_shipped_us",
     "grasp_single_env_step_us": None,
     "grasp_async2_step_us": "grasp_single_env_step_us",
+    "grasp_sync2_step_us": "grasp_single_env_step_us",
+    "grasp_async2_worker_step_us": "grasp_env_step_here_us",
+    "pipe_round_trip_us": "grasp_env_step_here_us",
     "solver_noslip_iterations=0_us": "solver_shipped_us",
     "recipe_stack_step_us": None,
     "train_step_us": "recipe_stack_step_us",
+    "train_subproc_step_us": "train_step_us",
     "control_period_ms": None,
     "hardware_p99_ms": "control_period_ms",
 }
@@ -121,6 +125,7 @@ def test_bench_speed_reports_every_figure_beside_its_denominator(tmp_path: Path)
             assert figures[denominator]["label"] in rows[0] and f"{figure['ratio']:.2f}x" in rows[0]
     assert set(results["targets"]) <= set(figures)
     assert all(math.isfinite(v) for v in results["checks"].values())
+    assert results["checks"]["train_dummy_subproc_same_parameters"] == 1.0  # one model
 
 
 def test_bench_speed_figures_reject_missing_denominators_and_non_finite_values() -> None:

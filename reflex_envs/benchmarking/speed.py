@@ -9,9 +9,12 @@ command), interleaved with the steps they are the floor of.
 from __future__ import annotations
 
 import math
+import multiprocessing
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
+from multiprocessing.connection import Connection
+from typing import Any
 
 import gymnasium as gym
 import mujoco
@@ -155,3 +158,47 @@ def integration_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     state = np.empty(mujoco.mj_stateSize(model, spec))
     mujoco.mj_getState(model, data, state, spec)
     return state
+
+
+class StepTimer(gym.Wrapper):
+    """Keeps the wall time [ns] of every ``step`` of the env it wraps (``step_ns``), also inside a
+    vector env's worker process (read it with ``get_attr("step_ns")``)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.step_ns: list[int] = []
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        t0 = CLOCK()
+        result = self.env.step(action)
+        self.step_ns.append(CLOCK() - t0)
+        return result
+
+
+def _echo(conn: Connection) -> None:
+    while (message := conn.recv()) is not None:
+        conn.send(message)
+
+
+def pipe_round_trip_ns(calls: int, warmup: int = 200) -> np.ndarray:
+    """Round trips [ns] of a one-byte message to a child process and back over a
+    ``multiprocessing`` Pipe (the default start method, as ``AsyncVectorEnv`` uses): the wake-up
+    latency every vector-env step pays twice (the command out, the result back)."""
+    context = multiprocessing.get_context()
+    here, there = context.Pipe()
+    child = context.Process(target=_echo, args=(there,), daemon=True)
+    child.start()
+    try:
+        for _ in range(warmup):
+            here.send(b"x")
+            here.recv()
+        times = np.empty(calls)
+        for i in range(calls):
+            t0 = CLOCK()
+            here.send(b"x")
+            here.recv()
+            times[i] = CLOCK() - t0
+    finally:
+        here.send(None)
+        child.join()
+    return times

@@ -12,6 +12,7 @@ Timings on a shared machine are noisy: read the ratios, not the absolute figures
 from __future__ import annotations
 
 import json
+import os
 import platform
 from pathlib import Path
 
@@ -26,11 +27,13 @@ from reflex_envs.benchmarking.speed import (
     CLOCK,
     Figures,
     FloorTimer,
+    StepTimer,
     call_times_ns,
     env_step_us,
     integration_state,
     median_us,
     p99_us,
+    pipe_round_trip_ns,
 )
 from reflex_envs.cli import check_extra, check_output, docstring_parser
 from reflex_envs.control import DEFAULT_COLLISION_PAIRS, FingertipController
@@ -285,29 +288,52 @@ def solver_candidates(figures: Figures, model: mujoco.MjModel, states: list[np.n
         figures.add(key, f"mj_step, reflex episode states, {name}", median_us(times), "us", den)
 
 
-def vector_envs(figures: Figures, steps: int, seed: int) -> None:
-    """Agent steps through gym.make_vec(async, 2 envs) against one env, random joint actions."""
-    single = gym.make("ReflexEnvs/Grasp-v0")
+def vector_envs(figures: Figures, steps: int, seed: int, rounds: int = 3) -> None:
+    """Agent steps through gym.make_vec (sync and async, 2 envs) against the same two episodes
+    stepped in turn by one env each in this process, random joint actions, interleaved in
+    ``rounds`` blocks (medians). Beside them what explains the async figure: the env step inside
+    the async workers against the same step here, and a pipe round trip."""
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1, 1, (steps, 2, 16)).astype(np.float32)
     actions[:, :, 15] = -1.0
-    single.reset(seed=seed)
-    start = CLOCK()
-    for i in range(steps):
-        *_, terminated, truncated, _ = single.step(actions[i, 0])
-        if terminated or truncated:
-            single.reset()
-    figures.add("grasp_single_env_step_us", "Grasp-v0, one env, per agent step",
-                (CLOCK() - start) / steps / 1e3, "us")  # fmt: skip
-    vec = gym.make_vec("ReflexEnvs/Grasp-v0", 2, vectorization_mode="async")
-    vec.reset(seed=seed)
-    start = CLOCK()
-    for i in range(steps):
-        vec.step(actions[i])
-    elapsed = CLOCK() - start
-    vec.close()
+    pair = [StepTimer(gym.make("ReflexEnvs/Grasp-v0")) for _ in range(2)]
+    for k, env in enumerate(pair):
+        env.reset(seed=seed + k)
+    vecs = {mode: gym.make_vec("ReflexEnvs/Grasp-v0", 2, vectorization_mode=mode,
+                               wrappers=[StepTimer]) for mode in ("sync", "async")}  # fmt: skip
+    for vec in vecs.values():
+        vec.reset(seed=seed)
+    per_step: dict[str, list[float]] = {"pair": [], "sync": [], "async": []}
+    block = max(1, steps // rounds)
+    for r in range(rounds):
+        start = CLOCK()
+        for i in range(r * block, (r + 1) * block):
+            for k, env in enumerate(pair):
+                *_, terminated, truncated, _ = env.step(actions[i, k])
+                if terminated or truncated:
+                    env.reset()
+        per_step["pair"].append((CLOCK() - start) / (2 * block) / 1e3)
+        for mode, vec in vecs.items():
+            start = CLOCK()
+            for i in range(r * block, (r + 1) * block):
+                vec.step(actions[i])
+            per_step[mode].append((CLOCK() - start) / (2 * block) / 1e3)
+    in_worker = np.concatenate(vecs["async"].get_attr("step_ns"))
+    for vec in vecs.values():
+        vec.close()
+    here = np.concatenate([env.step_ns for env in pair])
+    figures.add("grasp_single_env_step_us", "Grasp-v0, two envs in turn in one process, per step",
+                float(np.median(per_step["pair"])), "us")  # fmt: skip
+    figures.add("grasp_sync2_step_us", "Grasp-v0, make_vec sync x2, per agent step",
+                float(np.median(per_step["sync"])), "us", "grasp_single_env_step_us")  # fmt: skip
     figures.add("grasp_async2_step_us", "Grasp-v0, make_vec async x2, per agent step",
-                elapsed / (2 * steps) / 1e3, "us", "grasp_single_env_step_us")  # fmt: skip
+                float(np.median(per_step["async"])), "us", "grasp_single_env_step_us")  # fmt: skip
+    figures.add("grasp_env_step_here_us", "Grasp-v0 env.step in this process, median",
+                median_us(here), "us")  # fmt: skip
+    figures.add("grasp_async2_worker_step_us", "Grasp-v0 env.step in an async worker, median",
+                median_us(in_worker), "us", "grasp_env_step_here_us")  # fmt: skip
+    figures.add("pipe_round_trip_us", "multiprocessing Pipe round trip, 1 byte, median",
+                median_us(pipe_round_trip_ns(2000)), "us", "grasp_env_step_here_us")  # fmt: skip
 
 
 RECIPE = "ppo_grasp"
@@ -331,9 +357,11 @@ def recipe_stack(figures: Figures, run: dict, steps: int, seed: int) -> None:
     env.close()
 
 
-def training(figures: Figures, run: dict, timesteps: int) -> None:
-    """The shipped recipe's training command (its envs, wrappers, vectorisation and PPO
-    settings) for ``timesteps`` agent steps, evaluations and checkpoints off."""
+def training(figures: Figures, checks: dict, run: dict, timesteps: int) -> None:
+    """The shipped recipe's training command (its envs, wrappers and PPO settings) for
+    ``timesteps`` agent steps, evaluations and checkpoints off: with train_rl's default
+    ``--vec-env dummy`` and with the recipe's recorded ``--vec-env``, which train the same
+    parameters bit for bit (checked)."""
     import shlex
     import tempfile
 
@@ -344,18 +372,31 @@ def training(figures: Figures, run: dict, timesteps: int) -> None:
 
     argv = shlex.split(run["command"])[len(COMMAND.split()) :]
     drop = {"--timesteps", "--time-limit", "--eval-freq", "--checkpoint-freq", "--final-episodes",
-            "--baselines", "--out", "--json", "--plot", "--verbose"}  # fmt: skip
+            "--baselines", "--out", "--json", "--plot", "--verbose", "--vec-env"}  # fmt: skip
     kept = [a for i, a in enumerate(argv) if a not in drop and (i == 0 or argv[i - 1] not in drop)]
     off = str(10 * timesteps)  # beyond the run: no evaluation, no checkpoint
     torch.set_num_threads(1)  # as train_rl.py does
-    with tempfile.TemporaryDirectory(prefix="bench_speed_train_") as out:
-        args = parse_args([*kept, "--timesteps", str(timesteps), "--eval-freq", off,
-                           "--checkpoint-freq", off, "--final-episodes", "0", "--out", out])
-        _, trained = train(args, Path(out), "bench_speed")  # fmt: skip
-    steps = trained["budget"]["timesteps"]
+    recorded = run["budget"]["vec_env"]
+    params, per_step = {}, {}
+    for kind in dict.fromkeys(("dummy", recorded)):
+        with tempfile.TemporaryDirectory(prefix="bench_speed_train_") as out:
+            args = parse_args([*kept, "--vec-env", kind, "--timesteps", str(timesteps),
+                               "--eval-freq", off, "--checkpoint-freq", off,
+                               "--final-episodes", "0", "--out", out])  # fmt: skip
+            policy, trained = train(args, Path(out), "bench_speed")
+        params[kind] = policy.model.policy.state_dict()
+        per_step[kind] = 1e6 * trained["wall_time_s"] / trained["budget"]["timesteps"]
     figures.add("train_step_us",
-                f"train_rl {RECIPE} recipe ({args.n_envs} {args.vec_env} envs), per agent step",
-                1e6 * trained["wall_time_s"] / steps, "us", "recipe_stack_step_us")  # fmt: skip
+                f"train_rl {RECIPE} recipe ({args.n_envs} dummy envs, the default), per agent step",
+                per_step["dummy"], "us", "recipe_stack_step_us")  # fmt: skip
+    if recorded != "dummy":
+        figures.add(f"train_{recorded}_step_us",
+                    f"train_rl {RECIPE} recipe ({args.n_envs} {recorded} envs, as recorded)",
+                    per_step[recorded], "us", "train_step_us")  # fmt: skip
+        a, b = params["dummy"], params[recorded]
+        checks[f"train_dummy_{recorded}_same_parameters"] = float(
+            a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+        )
 
 
 def anchors_and_antipodal(figures: Figures, args) -> None:
@@ -422,11 +463,12 @@ def main(argv: list[str] | None = None) -> int:
     grasp_rates(figures, grasp, args)
     solver_candidates(figures, *reflex_predict(figures, args.policy_steps, args.seed))
     qp_against_mink(figures, checks, args.qp_calls)
+    checks["load_average_1min_before_vector_envs"] = os.getloadavg()[0]  # other processes
     vector_envs(figures, args.vector_steps, args.seed)
     if args.train_timesteps > 0:
         run = recipe_run()
         recipe_stack(figures, run, args.vector_steps, args.seed)
-        training(figures, run, args.train_timesteps)
+        training(figures, checks, run, args.train_timesteps)
     if args.hardware_seconds > 0:
         hardware(figures, checks, args.hardware_seconds)
 
