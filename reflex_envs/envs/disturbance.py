@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from reflex_envs.envs.grasp_axis import PINCH, Opposition, grasp_axis, side_centre
+from reflex_envs.envs.grasp_axis import PINCH, Opposition, centroid, grasp_axis, side_centre
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 
 DISTURBANCES = ("none", "shake", "wrench")
@@ -117,7 +117,7 @@ class SlipMonitor:
         self._quat = np.array([1.0, 0.0, 0.0, 0.0])
 
     def start(self, object_pos: np.ndarray, object_quat: np.ndarray, tips: np.ndarray) -> None:
-        self._rel = object_pos - tips.mean(axis=0)
+        self._rel = object_pos - centroid(tips)
         self._quat = np.array(object_quat, dtype=float)
 
     def slipped(
@@ -126,4 +126,4 @@ class SlipMonitor:
         """In ``phase`` "pull": moved too far; in "twist": rotated too far."""
         if phase == "twist":
             return rotation_angle(object_quat, self._quat) > self.angle
-        return bool(np.linalg.norm(object_pos - tips.mean(axis=0) - self._rel) > self.distance)
+        return bool(np.linalg.norm(object_pos - centroid(tips) - self._rel) > self.distance)

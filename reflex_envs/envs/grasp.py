@@ -17,6 +17,7 @@ from reflex_envs.control import FingertipController
 from reflex_envs.envs.disturbance import check_disturbance
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.grasp_interface import (
+    CONTACT_THRESHOLD,
     LIFT_METRIC_KEYS,
     decode_action,
     grasp_action_space,
@@ -317,7 +318,9 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         """Joint velocities [rad/s] of the lift test's next step, through the same QP, from
         proprioception and the sensed normal forces; sets the step's external wrench."""
         tips = self.data.site_xpos[self.robot.fingertip_site_ids]
-        sensed = np.where(self._reading.prob > 0.5, self._reading.normal_force, 0.0)
+        reading = self._reading  # the sensed normal forces [N], 0 without a sensed contact
+        sensed = [f if p > CONTACT_THRESHOLD else 0.0
+                  for p, f in zip(reading.prob.tolist(), reading.normal_forces(), strict=True)]
         linear, angular, weights, wrench = self._lift.command(tips, sensed)
         self.data.xfrc_applied[self._object_body] = wrench
         result = self.controller.track(

@@ -19,11 +19,17 @@ PINCH: Opposition = ((0,), (1,))
 """The two-finger hand's sides."""
 
 
+def centroid(points: np.ndarray) -> np.ndarray:
+    """Mean of the rows of ``points`` (n, 3): ``points.mean(axis=0)``'s operations (the sum over
+    the rows, then one division by n), without its Python dispatch."""
+    return np.add.reduce(points, axis=0) / len(points)
+
+
 def side_centre(fingertip_pos: np.ndarray, side: tuple[int, ...]) -> np.ndarray:
     """Mean of the fingertip centres of ``side`` [m] (the row itself for one fingertip)."""
     if len(side) == 1:
         return fingertip_pos[side[0]]
-    return fingertip_pos[list(side)].mean(axis=0)
+    return centroid(fingertip_pos[list(side)])
 
 
 def grasp_axis(fingertip_pos: np.ndarray, opposition: Opposition = PINCH) -> np.ndarray:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from reflex_envs.envs.disturbance import SlipMonitor, WrenchRamp
-from reflex_envs.envs.grasp_axis import PINCH, Opposition, distance_to_fingertips
+from reflex_envs.envs.grasp_axis import PINCH, Opposition, centroid, distance_to_fingertips
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.lift_test import LiftTest
 
@@ -63,7 +63,7 @@ class LiftRun:
         return self._phase
 
     def command(
-        self, fingertip_pos: np.ndarray, normal_force: np.ndarray
+        self, fingertip_pos: np.ndarray, normal_force: np.ndarray | list[float]
     ) -> tuple[np.ndarray, np.ndarray, tuple[float, float], np.ndarray]:
         """The coming step's fingertip twists (:meth:`LiftTest.fingertip_twists`) and the
         external wrench on the object (6,) [N, N m; world], from proprioception and touch."""
@@ -89,7 +89,7 @@ class LiftRun:
         centres (m, 3) [m] and the object's resting height [m]."""
         held = self.held(object_pos, tips, rest_z)
         phase, nxt = self._phase, self.test.phase()
-        rel = object_pos - tips.mean(axis=0)  # (tips[0] + tips[1]) / 2 for two
+        rel = object_pos - centroid(tips)
         if phase == "raise" and nxt == "hold":
             self._hold_start = rel
         elif phase == "hold" and nxt != "hold":

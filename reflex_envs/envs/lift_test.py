@@ -111,7 +111,7 @@ class LiftTest:
             self.step = self._starts[self._index() + 1]
 
     def fingertip_twists(
-        self, fingertip_pos: np.ndarray, normal_force: np.ndarray
+        self, fingertip_pos: np.ndarray, normal_force: np.ndarray | list[float]
     ) -> tuple[np.ndarray, np.ndarray, tuple[float, ...]]:
         """(linear (m, 3), angular (m, 3), m angular weights) for the coming control step, from
         the fingertip centres (m, 3) [m] and sensed normal forces (m,) [N]; advances one step."""
@@ -119,7 +119,8 @@ class LiftTest:
         phase, k = self.phase(), self.phase_step()
         m = len(fingertip_pos)
         inward = across(fingertip_pos, self.opposition)
-        inward /= np.linalg.norm(inward, axis=1, keepdims=True)
+        # np.linalg.norm(inward, axis=1, keepdims=True): its operations, without its dispatch
+        inward /= np.sqrt(np.add.reduce(inward * inward, axis=1, keepdims=True))
         error = self._grip_target - np.asarray(normal_force, dtype=float)
         speed = np.minimum(np.maximum(c.lift_grip_gain * error, -c.squeeze_speed), c.squeeze_speed)
         linear = speed[:, None] * inward
