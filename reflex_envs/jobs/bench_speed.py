@@ -368,14 +368,14 @@ def training(figures: Figures, checks: dict, run: dict, timesteps: int) -> None:
     import torch
 
     from reflex_envs.training.cli import COMMAND, parse_args
-    from reflex_envs.training.run import train
+    from reflex_envs.training.run import configure_torch, train
 
     argv = shlex.split(run["command"])[len(COMMAND.split()) :]
     drop = {"--timesteps", "--time-limit", "--eval-freq", "--checkpoint-freq", "--final-episodes",
             "--baselines", "--out", "--json", "--plot", "--verbose", "--vec-env"}  # fmt: skip
     kept = [a for i, a in enumerate(argv) if a not in drop and (i == 0 or argv[i - 1] not in drop)]
     off = str(10 * timesteps)  # beyond the run: no evaluation, no checkpoint
-    torch.set_num_threads(1)  # as train_rl.py does
+    configure_torch()  # as train_rl.py does
     recorded = run["budget"]["vec_env"]
     params, per_step = {}, {}
     for kind in dict.fromkeys(("dummy", recorded)):

@@ -53,11 +53,9 @@ def command_line(argv: list[str] | None = None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    import torch
+    from reflex_envs.training.run import configure_torch, train
 
-    from reflex_envs.training.run import train
-
-    torch.set_num_threads(1)
+    configure_torch()
     out = args.out or Path(tempfile.mkdtemp(prefix="train_rl_"))
     if args.evaluate:
         try:
