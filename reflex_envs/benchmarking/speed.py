@@ -161,17 +161,26 @@ def integration_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 
 class StepTimer(gym.Wrapper):
-    """Keeps the wall time [ns] of every ``step`` of the env it wraps (``step_ns``), also inside a
-    vector env's worker process (read it with ``get_attr("step_ns")``)."""
+    """Keeps the wall time [ns] of every ``step`` of the env it wraps (``step_ns``) and of every
+    ``step`` or ``reset`` in call order (``call_ns``: one entry per call of a vector env that
+    autoresets), also inside a vector env's worker (read them with ``get_attr``)."""
 
     def __init__(self, env: gym.Env) -> None:
         super().__init__(env)
         self.step_ns: list[int] = []
+        self.call_ns: list[int] = []
 
     def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
         t0 = CLOCK()
         result = self.env.step(action)
         self.step_ns.append(CLOCK() - t0)
+        self.call_ns.append(self.step_ns[-1])
+        return result
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        t0 = CLOCK()
+        result = self.env.reset(**kwargs)
+        self.call_ns.append(CLOCK() - t0)
         return result
 
 

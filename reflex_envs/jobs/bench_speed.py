@@ -304,6 +304,7 @@ def vector_envs(figures: Figures, steps: int, seed: int, rounds: int = 3) -> Non
     for vec in vecs.values():
         vec.reset(seed=seed)
     per_step: dict[str, list[float]] = {"pair": [], "sync": [], "async": []}
+    async_ns: list[int] = []  # each async vector step on its own
     block = max(1, steps // rounds)
     for r in range(rounds):
         start = CLOCK()
@@ -316,9 +317,14 @@ def vector_envs(figures: Figures, steps: int, seed: int, rounds: int = 3) -> Non
         for mode, vec in vecs.items():
             start = CLOCK()
             for i in range(r * block, (r + 1) * block):
+                t0 = CLOCK()
                 vec.step(actions[i])
+                if mode == "async":
+                    async_ns.append(CLOCK() - t0)
             per_step[mode].append((CLOCK() - start) / (2 * block) / 1e3)
     in_worker = np.concatenate(vecs["async"].get_attr("step_ns"))
+    # per vector step (after the first reset), the slower worker's step or autoreset
+    slowest = np.max([calls[1:] for calls in vecs["async"].get_attr("call_ns")], axis=0)
     for vec in vecs.values():
         vec.close()
     here = np.concatenate([env.step_ns for env in pair])
@@ -334,6 +340,10 @@ def vector_envs(figures: Figures, steps: int, seed: int, rounds: int = 3) -> Non
                 median_us(in_worker), "us", "grasp_env_step_here_us")  # fmt: skip
     figures.add("pipe_round_trip_us", "multiprocessing Pipe round trip, 1 byte, median",
                 median_us(pipe_round_trip_ns(2000)), "us", "grasp_env_step_here_us")  # fmt: skip
+    figures.add("grasp_async2_vec_step_us", "make_vec async x2, one vector step, median",
+                median_us(async_ns), "us", "grasp_env_step_here_us")  # fmt: skip
+    figures.add("grasp_async2_slowest_us", "the slower async worker's env call per vector step",
+                median_us(slowest), "us", "grasp_async2_vec_step_us")  # fmt: skip
 
 
 RECIPE = "ppo_grasp"
