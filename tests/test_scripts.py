@@ -84,6 +84,7 @@ BENCH_DENOMINATORS = {
     "grasp_async2_worker_step_us": "grasp_env_step_here_us",
     "pipe_round_trip_us": "grasp_env_step_here_us",
     "grasp_async2_vec_step_us": "grasp_env_step_here_us",
+    "grasp_async1_step_us": "grasp_single_env_step_us",
     "grasp_async2_slowest_us": "grasp_async2_vec_step_us",
     "solver_noslip_iterations=0_us": "solver_shipped_us",
     "recipe_stack_step_us": None,

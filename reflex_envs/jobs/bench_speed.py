@@ -292,7 +292,9 @@ def vector_envs(figures: Figures, steps: int, seed: int, rounds: int = 3) -> Non
     """Agent steps through gym.make_vec (sync and async, 2 envs) against the same two episodes
     stepped in turn by one env each in this process, random joint actions, interleaved in
     ``rounds`` blocks (medians). Beside them what explains the async figure: the env step inside
-    the async workers against the same step here, and a pipe round trip."""
+    the async workers against the same step here, a pipe round trip, async with one env (the
+    cost of a worker process without parallel work), and one async vector step against the
+    slower worker's env call in it."""
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1, 1, (steps, 2, 16)).astype(np.float32)
     actions[:, :, 15] = -1.0
@@ -301,9 +303,10 @@ def vector_envs(figures: Figures, steps: int, seed: int, rounds: int = 3) -> Non
         env.reset(seed=seed + k)
     vecs = {mode: gym.make_vec("ReflexEnvs/Grasp-v0", 2, vectorization_mode=mode,
                                wrappers=[StepTimer]) for mode in ("sync", "async")}  # fmt: skip
+    vecs["async1"] = gym.make_vec("ReflexEnvs/Grasp-v0", 1, vectorization_mode="async")
     for vec in vecs.values():
         vec.reset(seed=seed)
-    per_step: dict[str, list[float]] = {"pair": [], "sync": [], "async": []}
+    per_step: dict[str, list[float]] = {"pair": [], "sync": [], "async": [], "async1": []}
     async_ns: list[int] = []  # each async vector step on its own
     block = max(1, steps // rounds)
     for r in range(rounds):
@@ -318,10 +321,10 @@ def vector_envs(figures: Figures, steps: int, seed: int, rounds: int = 3) -> Non
             start = CLOCK()
             for i in range(r * block, (r + 1) * block):
                 t0 = CLOCK()
-                vec.step(actions[i])
+                vec.step(actions[i, : vec.num_envs])
                 if mode == "async":
                     async_ns.append(CLOCK() - t0)
-            per_step[mode].append((CLOCK() - start) / (2 * block) / 1e3)
+            per_step[mode].append((CLOCK() - start) / (vec.num_envs * block) / 1e3)
     in_worker = np.concatenate(vecs["async"].get_attr("step_ns"))
     # per vector step (after the first reset), the slower worker's step or autoreset
     slowest = np.max([calls[1:] for calls in vecs["async"].get_attr("call_ns")], axis=0)
@@ -340,6 +343,8 @@ def vector_envs(figures: Figures, steps: int, seed: int, rounds: int = 3) -> Non
                 median_us(in_worker), "us", "grasp_env_step_here_us")  # fmt: skip
     figures.add("pipe_round_trip_us", "multiprocessing Pipe round trip, 1 byte, median",
                 median_us(pipe_round_trip_ns(2000)), "us", "grasp_env_step_here_us")  # fmt: skip
+    figures.add("grasp_async1_step_us", "make_vec async x1 (no parallel work), per step",
+                float(np.median(per_step["async1"])), "us", "grasp_single_env_step_us")  # fmt: skip
     figures.add("grasp_async2_vec_step_us", "make_vec async x2, one vector step, median",
                 median_us(async_ns), "us", "grasp_env_step_here_us")  # fmt: skip
     figures.add("grasp_async2_slowest_us", "the slower async worker's env call per vector step",
