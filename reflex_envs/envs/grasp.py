@@ -152,6 +152,11 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     end), the object knocked away (``info["knocked_away"]``), or a
     physics blow-up (``info["physics_diverged"]``; the last finite observation is returned).
 
+    Each step's first physics substep reuses the previous step's final ``mj_forward`` (bit for
+    bit the full step) unless ``qpos`` or ``qvel`` was changed since; after changing the model
+    or other ``data`` fields between steps, call ``mujoco.mj_forward(model, data)`` so that the
+    change also applies to that substep.
+
     ``info`` (privileged, for metrics only): ``object_pos``, ``object_quat``, ``true_contact``
     (2,), ``true_grasp_angle_deg`` (mean of phi_1, phi_2; None unless both fingertips touch),
     ``lifting``, ``qp_status``; at the end
