@@ -17,6 +17,7 @@ from reflex_envs.control import FingertipController
 from reflex_envs.envs.disturbance import check_disturbance
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.grasp_interface import (
+    CONTACT_THRESHOLD,
     LIFT_METRIC_KEYS,
     decode_action,
     grasp_action_space,
@@ -54,7 +55,12 @@ from reflex_envs.sim.objects import (
     ObjectSpec,
     add_object,
 )
-from reflex_envs.sim.physics import PhysicsDiverged, hold_configuration, step_joint_velocity
+from reflex_envs.sim.physics import (
+    PhysicsDiverged,
+    hold_configuration,
+    state_key,
+    step_joint_velocity,
+)
 from reflex_envs.sim.robot import TWO_FINGER, ArmHand, RobotInfo, arm_hand_named
 from reflex_envs.sim.scene import build_controller_model, robot_scene_spec
 
@@ -145,6 +151,11 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
     steps). Truncation: ``max_episode_seconds`` (a lift test asked for before it runs to its
     end), the object knocked away (``info["knocked_away"]``), or a
     physics blow-up (``info["physics_diverged"]``; the last finite observation is returned).
+
+    Each step's first physics substep reuses the previous step's final ``mj_forward`` (bit for
+    bit the full step) unless ``qpos`` or ``qvel`` was changed since; after changing the model
+    or other ``data`` fields between steps, call ``mujoco.mj_forward(model, data)`` so that the
+    change also applies to that substep.
 
     ``info`` (privileged, for metrics only): ``object_pos``, ``object_quat``, ``true_contact``
     (2,), ``true_grasp_angle_deg`` (mean of phi_1, phi_2; None unless both fingertips touch),
@@ -270,8 +281,9 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         hold_configuration(self.model, self.data, self.robot)
         for _ in range(self.config.settle_steps):
             step_joint_velocity(self.model, self.data, self.robot, np.zeros(self.robot.nq),
-                                self.config.substeps)  # fmt: skip
+                                self.config.substeps, forwarded=True)  # fmt: skip
         self.data.time = 0.0
+        self._forwarded = state_key(self.data)
         self.sensor.reset(np.random.default_rng(rng.integers(2**63)))
         self._lift: LiftRun | None = None
         self._lift_metrics: dict[str, Any] = {}
@@ -311,7 +323,9 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         """Joint velocities [rad/s] of the lift test's next step, through the same QP, from
         proprioception and the sensed normal forces; sets the step's external wrench."""
         tips = self.data.site_xpos[self.robot.fingertip_site_ids]
-        sensed = np.where(self._reading.prob > 0.5, self._reading.normal_force, 0.0)
+        reading = self._reading  # the sensed normal forces [N], 0 without a sensed contact
+        sensed = [f if p > CONTACT_THRESHOLD else 0.0
+                  for p, f in zip(reading.prob.tolist(), reading.normal_forces(), strict=True)]
         linear, angular, weights, wrench = self._lift.command(tips, sensed)
         self.data.xfrc_applied[self._object_body] = wrench
         result = self.controller.track(
@@ -340,10 +354,14 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             qdot = self._lift_command()
         else:
             qdot = qdot_fraction * self.robot.v_max
+        # The last step left data forwarded, unless its state was changed from outside since.
+        forwarded = state_key(self.data) == self._forwarded
         try:
-            step_joint_velocity(self.model, self.data, self.robot, qdot, self.config.substeps)
+            step_joint_velocity(self.model, self.data, self.robot, qdot, self.config.substeps,
+                                forwarded)  # fmt: skip
         except PhysicsDiverged as exc:
             return self._end_diverged(str(exc))
+        self._forwarded = state_key(self.data)
         ideal = ideal_reading(self.model, self.data, self.robot)
         self._reading = self.sensor(ideal, float(self.data.time))
         self._obs = grasp_observation(self.data, self.robot, self._reading)
