@@ -17,6 +17,7 @@ from reflex_envs.control.tasks.angular_velocity_task import AngularVelocityTask
 from reflex_envs.control.tasks.linear_velocity_task import LinearVelocityTask
 from reflex_envs.control.tasks.posture_task import PostureTask
 from reflex_envs.control.tasks.site_velocity_task import TaskTargets
+from reflex_envs.control.tasks.task import check_weight
 from reflex_envs.sim.robot import ArmHand, RobotInfo
 
 
@@ -112,8 +113,9 @@ class FingertipController:
         else:
             self._angular_targets.set(angular)
         for task, weight in zip(self.angular_tasks, angular_weights, strict=True):
-            if weight != task.weight:  # an equal weight is valid and changes nothing
-                task.weight = weight
+            value = check_weight(weight)
+            if value != task.weight:  # an equal weight changes nothing
+                task.weight = value
         return self.qp.solve(q)
 
     def reach_step(

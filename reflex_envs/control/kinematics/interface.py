@@ -37,7 +37,13 @@ class PairDistances(NamedTuple):
 
 
 class Kinematics(Protocol):
-    """Forward kinematics of one robot at the configuration of the last :meth:`update`."""
+    """Forward kinematics of one robot at the configuration of the last :meth:`update`.
+
+    A backend may add two optional fast paths that fill the QP's buffers in place,
+    ``write_site_jacobian(name, rows, out)`` and ``write_distances(pairs, distance, jacobian)``
+    (see :func:`write_site_jacobian` and :func:`write_distances` for their contract); without
+    them the QP copies what :meth:`site_jacobian` and :meth:`distances` return, the same numbers.
+    """
 
     @property
     def joints(self) -> tuple[str, ...]:
@@ -74,15 +80,40 @@ class Kinematics(Protocol):
         """Signed distances of the geom pairs and their gradients d distance / dq."""
         ...
 
-    def write_site_jacobian(self, name: str, rows: slice, out: np.ndarray) -> None:
-        """``site_jacobian(name)[rows]`` written into ``out`` (the QP's preallocated rows)."""
-        ...
 
-    def write_distances(
-        self, pairs: Sequence[GeomPair], distance: np.ndarray, jacobian: np.ndarray
-    ) -> None:
-        """:meth:`distances` written into ``distance`` (k,) and ``jacobian`` (k, nv)."""
-        ...
+def write_site_jacobian(kinematics: Kinematics, name: str, rows: slice, out: np.ndarray) -> None:
+    """``site_jacobian(name)[rows]`` written into ``out`` (rows, nv): by the backend's optional
+    fast path ``write_site_jacobian(name, rows, out)`` where it has one, else copied.
+
+    The fast path's contract: ``out`` is float64 of shape (len(rows), nv), from the QP a
+    C-contiguous slice of its stacked rows (any other layout must still be filled correctly);
+    it receives the world-aligned rows [linear (m/rad); angular (rad/rad)], columns in the
+    backend's joint order, exactly as :meth:`Kinematics.site_jacobian` gives them.
+    """
+    write = getattr(kinematics, "write_site_jacobian", None)
+    if write is None:
+        out[...] = kinematics.site_jacobian(name)[rows]
+    else:
+        write(name, rows, out)
+
+
+def write_distances(
+    kinematics: Kinematics, pairs: Sequence[GeomPair], distance: np.ndarray, jacobian: np.ndarray
+) -> None:
+    """:meth:`Kinematics.distances` written into ``distance`` (k,) and ``jacobian`` (k, nv): by
+    the backend's optional fast path ``write_distances(pairs, distance, jacobian)`` where it has
+    one, else copied.
+
+    The fast path's contract: both arrays are float64, ``distance`` C-contiguous (k,) and
+    ``jacobian`` (k, nv) a strided view (from the QP, rows of its Fortran-order constraint
+    matrix); they receive the signed distances [m] and their gradients d distance / dq [m/rad]
+    (columns in the backend's joint order) exactly as :meth:`Kinematics.distances` gives them.
+    """
+    write = getattr(kinematics, "write_distances", None)
+    if write is None:
+        distance[...], jacobian[...] = kinematics.distances(pairs)
+    else:
+        write(pairs, distance, jacobian)
 
 
 def lookup(kind: str, name: str, ids: dict[str, int]) -> int:

@@ -200,7 +200,14 @@ class MujocoKinematics:
         return jac if self._dof_order is None else jac[:, self._dof_order]
 
     def write_site_jacobian(self, name: str, rows: slice, out: np.ndarray) -> None:
-        if self._dof_order is not None or rows not in (_LINEAR, _ANGULAR):
+        """:meth:`site_jacobian` ``[rows]`` into ``out``: mj_jacSite fills a C-contiguous float64
+        ``out`` itself; any other (or other rows, or joints out of dof order) gets a copy."""
+        if (
+            self._dof_order is not None
+            or rows not in (_LINEAR, _ANGULAR)
+            or out.dtype != np.float64
+            or not out.flags.c_contiguous
+        ):
             out[...] = self.site_jacobian(name)[rows]
             return
         site = lookup("site", name, self._site_ids)

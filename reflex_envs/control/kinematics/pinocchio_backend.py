@@ -137,14 +137,6 @@ class PinocchioKinematics:
         jacobian = pin.getFrameJacobian(self._model, self._data, frame_id, _WORLD)
         return jacobian[:, self._idx_v]
 
-    def write_site_jacobian(self, name: str, rows: slice, out: np.ndarray) -> None:
-        out[...] = self.site_jacobian(name)[rows]
-
-    def write_distances(
-        self, pairs: Sequence[GeomPair], distance: np.ndarray, jacobian: np.ndarray
-    ) -> None:
-        distance[...], jacobian[...] = self.distances(pairs)
-
     def distances(self, pairs: Sequence[GeomPair]) -> PairDistances:
         checked = validate_pairs(pairs)
         distance = np.empty(len(checked))

@@ -6,7 +6,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from reflex_envs.control.kinematics.interface import GeomPair, Kinematics, validate_pairs
+from reflex_envs.control.kinematics.interface import (
+    GeomPair,
+    Kinematics,
+    validate_pairs,
+    write_distances,
+)
 from reflex_envs.control.limits.collision_pairs import DEFAULT_COLLISION_PAIRS
 from reflex_envs.control.limits.limit import Constraint, Limit, check_horizon
 
@@ -42,6 +47,10 @@ class CollisionLimit(Limit):
         self._upper = np.full(len(self.pairs), np.inf)
         self._distance = np.zeros(len(self.pairs))
         """Work buffer: the pairs' signed distances [m]."""
+        self._own_constraint = (
+            type(self).compute_constraint is not CollisionLimit.compute_constraint
+        )
+        """Whether a subclass gives its own rows (then the QP evaluates them, never writes)."""
 
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
         k = len(self.pairs)
@@ -49,13 +58,13 @@ class CollisionLimit(Limit):
         self.write_rows(kinematics, G, lower, np.empty(k))
         return Constraint(G, lower, self._upper, self.soft)
 
-    def row_layout(self) -> tuple[int, bool]:
-        return len(self.pairs), self.soft
+    def row_layout(self) -> tuple[int, bool] | None:
+        return None if self._own_constraint else (len(self.pairs), self.soft)
 
     def write_rows(
         self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray, upper: np.ndarray
     ) -> None:
-        kinematics.write_distances(self.pairs, self._distance, G)
+        write_distances(kinematics, self.pairs, self._distance, G)
         np.divide(np.subtract(self.min_distance, self._distance, out=lower), self.horizon,
                   out=lower)  # fmt: skip
         upper[:] = self._upper

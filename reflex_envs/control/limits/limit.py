@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import abc
-from typing import ClassVar, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,11 +40,14 @@ class Limit(abc.ABC):
 
     Rows whose layout is known ahead (:meth:`row_layout`) are written straight into the QP's
     row buffers (:meth:`write_rows`), boxes of limits with :attr:`writes_box` into its box
-    buffers (:meth:`write_box`); any other limit is evaluated and copied there.
+    buffers (:meth:`write_box`); any other limit is evaluated and copied there. A subclass of a
+    shipped limit that overrides :meth:`compute_constraint` alone is evaluated (the shipped
+    limits then report no layout and no written box), so its override takes effect.
     """
 
-    writes_box: ClassVar[bool] = False
-    """Whether this limit is a box that :meth:`write_box` writes in place."""
+    writes_box: bool = False
+    """Whether this limit is a box that :meth:`write_box` writes in place; the QP reads it every
+    step, and with it True never calls :meth:`compute_constraint`."""
 
     @abc.abstractmethod
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
@@ -53,15 +56,18 @@ class Limit(abc.ABC):
 
     def row_layout(self) -> tuple[int, bool] | None:
         """(rows, soft) of a row limit written by :meth:`write_rows`, or None where only
-        :meth:`compute_constraint` tells (the default, and every box)."""
+        :meth:`compute_constraint` tells (the default, and every box). The QP asks every step:
+        with a layout it calls :meth:`write_rows` and never :meth:`compute_constraint`."""
         return None
 
     def write_box(self, kinematics: Kinematics, lower: np.ndarray, upper: np.ndarray) -> None:
-        """:meth:`compute_constraint`'s box written into ``lower`` and ``upper`` (nv,)."""
+        """:meth:`compute_constraint`'s box written into ``lower`` and ``upper`` (nv,); the QP
+        calls it each step for a limit with :attr:`writes_box`."""
         _, lower[...], upper[...], _ = self.compute_constraint(kinematics)
 
     def write_rows(
         self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray, upper: np.ndarray
     ) -> None:
-        """:meth:`compute_constraint`'s rows written into ``G`` (rows, nv) and the bounds."""
+        """:meth:`compute_constraint`'s rows written into ``G`` (rows, nv) and the bounds (rows,);
+        the QP calls it each step for a limit with a :meth:`row_layout`."""
         G[...], lower[...], upper[...], _ = self.compute_constraint(kinematics)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from reflex_envs.control.kinematics.interface import Kinematics
+from reflex_envs.control.kinematics.interface import Kinematics, write_site_jacobian
 from reflex_envs.control.tasks.task import Residual, Task, check_weight
 
 
@@ -22,7 +22,7 @@ def _switched_off(nv: int) -> Residual:
 
 
 class SiteVelocityTask(Task):
-    """Cost ``weight * ||J(q) qdot - v_target||^2`` for 3 rows of one site's Jacobian.
+    """Cost ``weight * ||J(q) qdot - v_target||^2`` for rows of one site's Jacobian.
 
     Subclasses pick the rows: linear (:class:`LinearVelocityTask`) or angular
     (:class:`AngularVelocityTask`). The target is a world-frame vector set each step with
@@ -39,9 +39,13 @@ class SiteVelocityTask(Task):
     def __init__(self, site: str, weight: float = 1.0):
         self.site = site
         self._weight = check_weight(weight)
-        self._target_world = np.zeros(3)
         self._own_jacobian = type(self).compute_jacobian is not SiteVelocityTask.compute_jacobian
         """Whether a subclass gives its own Jacobian (else the kinematics writes it in place)."""
+        self._own_residual = type(self).compute_residual is not SiteVelocityTask.compute_residual
+        """Whether a subclass gives its own residual (then the QP evaluates it, never writes)."""
+        self._size = len(range(6)[self.rows])
+        """Rows of the residual while switched on (those of ``rows``)."""
+        self._target_world = np.zeros(self._size)
 
     @property
     def weight(self) -> float:
@@ -54,30 +58,35 @@ class SiteVelocityTask(Task):
 
     @property
     def target_world(self) -> np.ndarray:
-        """The tracked velocity, world frame (a copy), shape (3,)."""
+        """The tracked velocity, world frame (a copy), shape (len(rows),): (3,) for the
+        linear and angular tasks."""
         return self._target_world.copy()
 
     def set_target(self, target_world: np.ndarray) -> None:
-        """Set the velocity to track, world frame, shape (3,)."""
+        """Set the velocity to track, world frame, shape (len(rows),)."""
         target = np.asarray(target_world, dtype=float)
-        if target.shape != (3,) or not all(map(math.isfinite, target.tolist())):
-            raise ValueError(f"a velocity target must be 3 finite numbers, got {target_world}")
+        if target.shape != self._target_world.shape or not all(map(math.isfinite, target.tolist())):
+            raise ValueError(
+                f"a velocity target must be {self._size} finite numbers, got {target_world}"
+            )
         self._target_world[:] = target
 
     def compute_jacobian(self, kinematics: Kinematics) -> np.ndarray:
-        """The tracked rows of the site's world-aligned Jacobian, shape (3, nv)."""
+        """The tracked rows of the site's world-aligned Jacobian, shape (len(rows), nv)."""
         return kinematics.site_jacobian(self.site)[self.rows]
 
     def compute_residual(self, kinematics: Kinematics) -> Residual:
         nv = kinematics.nv
         if self._weight == 0.0:  # switched off: skip the Jacobian
             return _switched_off(nv)
-        A, b = np.empty((3, nv)), np.empty(3)
+        A, b = np.empty((self._size, nv)), np.empty(self._size)
         self.write_residual(kinematics, A, b)
         return Residual(A, b)
 
-    def residual_size(self, nv: int) -> int:
-        return 0 if self._weight == 0.0 else 3
+    def residual_size(self, nv: int) -> int | None:
+        if self._own_residual:
+            return None
+        return 0 if self._weight == 0.0 else self._size
 
     def write_residual(self, kinematics: Kinematics, A: np.ndarray, b: np.ndarray) -> None:
         if self._weight == 0.0:
@@ -85,7 +94,7 @@ class SiteVelocityTask(Task):
         if self._own_jacobian:
             A[...] = self.compute_jacobian(kinematics)
         else:
-            kinematics.write_site_jacobian(self.site, self.rows, A)
+            write_site_jacobian(kinematics, self.site, self.rows, A)
         if self._weight == 1.0:  # unweighted: the same numbers without two products
             b[:] = self._target_world
             return
@@ -99,7 +108,8 @@ class TaskTargets:
     so that one checked copy sets them all.
 
     Args:
-        tasks: The site velocity tasks; their targets keep their current values.
+        tasks: Site velocity tasks of 3 rows each (linear or angular); their targets keep
+            their current values.
     """
 
     def __init__(self, tasks: Sequence[SiteVelocityTask]):
@@ -108,8 +118,12 @@ class TaskTargets:
 
     def _bind(self) -> None:
         """Make each task's target a row of one array (again after a copy separated them)."""
-        self._rows = np.array([task._target_world for task in self.tasks]).reshape(-1, 3)
+        self._rows = np.zeros((len(self.tasks), 3))
         for task, row in zip(self.tasks, self._rows, strict=True):
+            if task._target_world.shape != (3,):
+                raise ValueError(f"task targets are 3 rows each, got {task.site!r} with rows "
+                                 f"{task.rows}")  # fmt: skip
+            row[:] = task._target_world
             task._target_world = row
 
     def __setstate__(self, state: dict[str, Any]) -> None:

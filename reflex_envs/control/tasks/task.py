@@ -35,9 +35,12 @@ class Residual(NamedTuple):
 
 def check_weight(weight: float) -> float:
     """A task weight as a float; a ValueError unless it is finite and >= 0."""
-    value = float(weight)
+    try:
+        value = float(weight)
+    except (TypeError, ValueError):
+        value = math.nan  # not one number
     if not math.isfinite(value) or value < 0.0:
-        raise ValueError(f"a task weight must be finite and >= 0, got {weight}")
+        raise ValueError(f"a task weight must be one finite number >= 0, got {weight!r}")
     return value
 
 
@@ -46,7 +49,9 @@ class Task(abc.ABC):
 
     Subclasses give the residual; the QP stacks all residuals and forms ``H = 2 W^T W`` once.
     A task that knows its row count ahead (:meth:`residual_size`) is written straight into the
-    QP's stacked rows (:meth:`write_residual`); any other is evaluated and copied there.
+    QP's stacked rows (:meth:`write_residual`); any other is evaluated and copied there. A
+    subclass of a shipped task that overrides :meth:`compute_residual` alone is evaluated (the
+    shipped tasks then report no row count), so its override takes effect.
     """
 
     @abc.abstractmethod
@@ -56,11 +61,14 @@ class Task(abc.ABC):
 
     def residual_size(self, nv: int) -> int | None:
         """Rows of the residual at the current settings, or None where only
-        :meth:`compute_residual` tells (the default)."""
+        :meth:`compute_residual` tells (the default). The QP asks every step: when every task
+        tells, it calls :meth:`write_residual` for each task with rows and never
+        :meth:`compute_residual`; else it evaluates them all."""
         return None
 
     def write_residual(self, kinematics: Kinematics, A: np.ndarray, b: np.ndarray) -> None:
-        """:meth:`compute_residual` written into ``A`` (residual_size, nv) and ``b``."""
+        """:meth:`compute_residual` written into ``A`` (residual_size, nv) and ``b``
+        (residual_size,); the QP calls it each step for a task with a :meth:`residual_size`."""
         A[...], b[...] = self.compute_residual(kinematics)
 
     def compute_objective(self, kinematics: Kinematics) -> Objective:
