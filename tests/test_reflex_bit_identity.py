@@ -235,8 +235,7 @@ def test_the_sum_helpers_are_numpys_sums(rng: np.random.Generator) -> None:
         for _ in range(N_CASES // 10):
             x = vectors(rng, (m, 3))
             assert same(sum_rows(x.tolist()), x.sum(axis=0))
-            if m < 8:
-                assert same(total(x[:, 0].tolist()), x[:, 0].sum())
+            assert same(total(x[:, 0].tolist()), x[:, 0].sum())  # pairwise from m = 8 on
     assert same(sum_rows([(-0.0, -0.0, -0.0)] * 2), np.full((2, 3), -0.0).sum(axis=0))
 
 
@@ -256,7 +255,7 @@ def test_grasp_angles_and_gradients_are_the_numpy_ones(rng: np.random.Generator,
         assert same(fields.cfgd_velocity(points, normals, 0.003), ref_cfgd(points, normals, 0.003))
 
 
-@pytest.mark.parametrize("m", [2, 3])
+@pytest.mark.parametrize("m", [2, 3, 4, 9])
 def test_normal_force_and_closing_twists_are_the_numpy_ones(
     rng: np.random.Generator, m: int
 ) -> None:
@@ -273,7 +272,7 @@ def test_normal_force_and_closing_twists_are_the_numpy_ones(
         assert same(closing, ref_closing_twists(d, pos, expected, p, hold))
 
 
-@pytest.mark.parametrize("m", [2, 3])
+@pytest.mark.parametrize("m", [2, 3, 4, 9])
 @pytest.mark.parametrize(
     "params",
     [ReflexParams(), ReflexParams(rolling=0.0), ReflexParams(normal_speed=0.002, rolling=0.5)],
@@ -302,7 +301,7 @@ def test_adjusting_twists_are_the_numpy_ones(
 
 
 def test_rolling_velocity_is_the_numpy_one(rng: np.random.Generator) -> None:
-    for m in (2, 3):
+    for m in (2, 3, 4, 9):
         for _ in range(N_CASES):
             t, n, rot = vectors(rng, (m, 3)), vectors(rng, (m, 3)), rotations(rng, m)
             assert same(
@@ -310,7 +309,17 @@ def test_rolling_velocity_is_the_numpy_one(rng: np.random.Generator) -> None:
             )
 
 
-@pytest.mark.parametrize("opposition", [((0, 2), (1,)), ((0,), (1,))], ids=["2+1", "1+1"])
+@pytest.mark.parametrize(
+    "opposition",
+    [
+        ((0, 2), (1,)),
+        ((0,), (1,)),
+        ((0, 1), (2, 3)),
+        ((0, 2, 4, 6, 8), (1, 3, 5, 7)),
+        (tuple(range(8)), (8,)),
+    ],
+    ids=["2+1", "1+1", "2+2", "5+4", "8+1"],
+)
 def test_virtual_fingers_are_the_numpy_ones(rng: np.random.Generator, opposition) -> None:
     m = 1 + max(max(side) for side in opposition)
     angles = SideAngles(opposition)
@@ -326,6 +335,26 @@ def test_virtual_fingers_are_the_numpy_ones(rng: np.random.Generator, opposition
         field = FIELDS[k % 2]
         expected = ref_side_field(points, normals, 0.003, field, opposition)
         assert same(SideField(field, opposition)(points, normals, 0.003), expected)
+
+
+def test_a_nan_in_the_field_is_not_scaled_as_by_numpys_max(rng: np.random.Generator) -> None:
+    """numpy's max of the row lengths is NaN where any is (then nothing is capped); Python's max
+    would drop a NaN that is not first and cap the other rows."""
+
+    def nan_field(points: np.ndarray, normals: np.ndarray, speed: float) -> np.ndarray:
+        velocity = np.ones_like(points)  # far above adjust_speed_max
+        velocity[-1] = np.nan
+        return velocity
+
+    p, m = ReflexParams(), 3
+    d = decision(rng, m)
+    pos, rot, force = vectors(rng, (m, 3)), rotations(rng, m), rng.uniform(0.0, 3.0, m)
+    reference = np.tile([0.0, 0.0, 0.01], (m, 1))
+    got = policy.adjusting_twists(d, pos, rot, force, reference, 0.01, nan_field, p)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        expected = ref_adjusting_twists(d, pos, rot, force, reference, 0.01, nan_field, p, None)
+    assert np.isnan(got[0][-1]).all() and np.isfinite(got[0][0]).all()
+    assert same(got[0], expected[0])
 
 
 def test_the_velocity_action_is_the_clipped_encoding(rng: np.random.Generator) -> None:
@@ -344,6 +373,22 @@ def test_the_modes_sense_as_the_numpy_row_sums(rng: np.random.Generator) -> None
         expected = ((normals * normals).sum(axis=1) > 0.25).tolist()
         modes.reset()
         assert list(modes.update(np.ones(2), np.zeros((2, 3)), normals).sensed_flags) == expected
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 9])
+def test_the_modes_mean_angle_is_numpys_mean(rng: np.random.Generator, m: int) -> None:
+    """The measured angle of every fingertip in contact is numpy's mean of the angles (a
+    pairwise sum from m = 8 on)."""
+    p = ReflexParams()
+    modes = ReflexModes(p, n_fingertips=m)
+    for _ in range(N_CASES):
+        points, normals = rng.standard_normal((m, 3)), rng.standard_normal((m, 3))
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        modes.reset()
+        for _ in range(p.contact_steps):
+            d = modes.update(np.ones(m), points, normals)
+        assert all(d.touching_flags)
+        assert same(d.mean_angle, ref_grasp_angles(points, normals).mean())
 
 
 @pytest.fixture(scope="module")

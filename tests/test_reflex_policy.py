@@ -12,7 +12,7 @@ import pytest
 import reflex_envs  # noqa: F401
 from policies import ReflexParams, ReflexPolicy
 from policies.reflex.fields import cfgd_velocity, pgd_velocity, tangent_projection
-from policies.reflex.modes import Mode
+from policies.reflex.modes import Mode, ModeDecision
 from policies.reflex.policy import OBSERVATION_KEYS, adjusting_twists, quat_to_rotation
 from reflex_envs.envs.grasp_interface import LIFT_INDEX
 from reflex_envs.evaluation import run_episode
@@ -134,6 +134,24 @@ def test_batch_matches_single_and_episode_start_resets(shared_controller, base_o
     np.testing.assert_allclose(step_n(single, near, 3), actions[1], atol=1e-6)
     policy.predict(batch, episode_start=np.array([False, True]))
     assert policy.last_decisions[1].mode is Mode.CLOSING  # reset, then one sample of contact
+
+
+def test_a_mode_decision_is_built_by_its_documented_names_from_arrays() -> None:
+    decision = ModeDecision(
+        mode=Mode.CLOSING,
+        touching=np.array([True, False]),
+        touched=np.array([True, False]),
+        points=np.arange(6.0).reshape(2, 3),
+        normals=np.eye(3)[:2],
+        sensed=np.array([False, False]),
+        mean_angle=math.nan,
+    )
+    assert decision.touching_flags == (True, False) and decision.point_rows[1] == (3.0, 4.0, 5.0)
+    assert decision.touching.dtype == bool and decision.touched.tolist() == [True, False]
+    np.testing.assert_array_equal(decision.points, np.arange(6.0).reshape(2, 3))
+    np.testing.assert_array_equal(decision.normals, np.eye(3)[:2])
+    assert not decision.sensed.any() and math.isnan(decision.lift_angle)
+    assert not isinstance(decision, tuple)
 
 
 # ---------------------------------------------------------------- mode logic on synthetic input

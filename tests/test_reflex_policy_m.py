@@ -225,6 +225,24 @@ def test_one_policy_drives_both_hands_and_a_given_controller_fixes_m() -> None:
         policy.predict(four)
 
 
+def test_three_finger_observations_build_only_the_three_finger_hand_and_errors_keep_state() -> None:
+    obs2, obs3 = pregrasp("ReflexEnvs/Grasp-v0"), pregrasp("ReflexEnvs/Grasp3F-v0")
+    policy = ReflexPolicy("cfgd")
+    bad3 = {**obs3, "qpos": np.full_like(obs3["qpos"], np.nan)}
+    with pytest.raises(ValueError, match="qpos"):
+        policy.predict(bad3)
+    with pytest.raises(ValueError, match="episode_start"):
+        policy.predict(obs3, episode_start=np.zeros(2, bool))
+    assert policy._hands == {}  # nothing built is kept by a failed call
+    for _ in range(3):
+        assert policy.predict(obs3)[0].shape == (20,)
+    assert list(policy._hands) == [3]  # no two-finger hand was built
+    hand = policy._hands[3]
+    with pytest.raises(ValueError, match="tactile_prob"):
+        policy.predict({**obs2, "tactile_prob": np.full(2, np.inf, np.float32)})
+    assert policy._hands == {3: hand} and policy.controller is hand.controller
+
+
 # ---------------------------------------------------------------- virtual fingers
 OPPOSITION_3F = ((0, 2), (1,))
 

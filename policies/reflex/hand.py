@@ -42,18 +42,27 @@ OBSERVATION_KEYS = (
 
 class Reading(NamedTuple):
     """One observation's :data:`OBSERVATION_KEYS` entries as the policy's per-step math reads
-    them: float64 arrays for the QP and MuJoCo, Python floats (m rows) for the rest."""
+    them: float64 arrays for the QP and MuJoCo, Python floats (m rows of 3) for the rest."""
 
     qpos: np.ndarray
-    """Joint positions [rad], (n_joints,)."""
+    """Joint positions [rad] in the controller's joint order, float64 (n_joints,)."""
     fingertip_pos: list[list[float]]
+    """Fingertip sphere centres x_i, world frame [m], m rows of 3."""
     fingertip_quat: np.ndarray
-    """(m, 4), wxyz."""
+    """Fingertip orientations (fingertip frame -> world), unit quaternions wxyz, float64
+    (m, 4)."""
     tactile_prob: list[float]
+    """Contact probability per fingertip as the sensor reports it [0, 1], m floats."""
     tactile_point: list[list[float]]
+    """Sensed contact point on each sphere, fingertip frame [m], m rows of 3 (zeros without
+    contact)."""
     tactile_force: list[list[float]]
+    """Sensed contact force on each fingertip, fingertip frame [N], m rows of 3."""
     contact_point: list[list[float]]
+    """Sensed contact points c_i, world frame [m], m rows of 3 (zeros without contact)."""
     contact_normal: list[list[float]]
+    """Sensed unit contact normals n_i (out of the fingertip, into the object), world frame,
+    m rows of 3 (zeros without contact)."""
 
 
 @dataclass(frozen=True)

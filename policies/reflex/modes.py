@@ -10,15 +10,19 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from enum import Enum
-from typing import NamedTuple
 
 import numpy as np
 
 from policies.reflex.params import ReflexParams
 from reflex_envs.geometry import grasp_angles
 from reflex_envs.geometry.vec3 import total
+
+# Sums of three products are written inline, 0.0 + x * x + y * y + z * z (vec3.dot3's
+# arithmetic, numpy's row sum of 3 from +0.0): a helper call per row would cost about as
+# much as the test of each sensed normal.
 
 
 class Mode(str, Enum):
@@ -38,12 +42,24 @@ def _as_array(field: str, shape: str) -> property:
     return property(lambda self: np.array(getattr(self, field)), doc=f":attr:`{field}`, {shape}.")
 
 
-class ModeDecision(NamedTuple):
+def _flags(values: np.ndarray | Sequence[bool]) -> tuple[bool, ...]:
+    return tuple(values.tolist()) if isinstance(values, np.ndarray) else tuple(values)
+
+
+def _rows(values: np.ndarray | Sequence[Sequence[float]]) -> tuple[tuple[float, ...], ...]:
+    return tuple(map(tuple, as_lists(values)))
+
+
+@dataclass(init=False, slots=True)
+class ModeDecision:
     """One step's mode and the contacts it acts on (world frame).
 
-    The per-fingertip values are kept as Python tuples (the policy's per-step math on two or
-    three fingertips is plain Python floats); :attr:`touching`, :attr:`touched`,
-    :attr:`points`, :attr:`normals` and :attr:`sensed` build them as arrays on access.
+    Built as ``ModeDecision(mode, touching, touched, points, normals, sensed, mean_angle,
+    lift_angle=nan)`` (by position or by these names) from arrays or sequences.
+    The per-fingertip values are kept as Python tuples (:attr:`touching_flags`,
+    :attr:`point_rows`, ...: the policy's per-step math on two or three fingertips is plain
+    Python floats); :attr:`touching`, :attr:`touched`, :attr:`points`, :attr:`normals` and
+    :attr:`sensed` give them as new arrays on each access. Treat a decision as read-only.
     """
 
     mode: Mode
@@ -51,9 +67,9 @@ class ModeDecision(NamedTuple):
     """Debounced contact per fingertip (m,)."""
     touched_flags: tuple[bool, ...]
     """Whether each fingertip has ever touched this episode (a normal is retained) (m,)."""
-    point_rows: tuple[tuple[float, float, float], ...]
+    point_rows: tuple[tuple[float, ...], ...]
     """Latest sensed contact point c_i per fingertip [m], m rows of 3 (zeros before any)."""
-    normal_rows: tuple[tuple[float, float, float], ...]
+    normal_rows: tuple[tuple[float, ...], ...]
     """Latest sensed unit contact normal n_i per fingertip (into the object), m rows of 3."""
     sensed_flags: tuple[bool, ...]
     """Whether each fingertip senses a contact in this sample (before debouncing) (m,)."""
@@ -61,11 +77,31 @@ class ModeDecision(NamedTuple):
     """Measured mean grasp angle (1/m) sum_i phi_i [rad] of this sample (0.5 (phi_1 + phi_2) for
     two fingertips); NaN unless every fingertip senses contact in it and counts as touching,
     and once lifting."""
-    lift_angle: float = math.nan
+    lift_angle: float
     """The mean grasp angle [rad] the lift criterion tests: that of the contact points and
     normals averaged over the latest ``lift_window`` samples in which every fingertip senses
     contact; NaN until the window is full (it empties when a contact is lost) and once
     lifting."""
+
+    def __init__(
+        self,
+        mode: Mode,
+        touching: np.ndarray | Sequence[bool],
+        touched: np.ndarray | Sequence[bool],
+        points: np.ndarray | Sequence[Sequence[float]],
+        normals: np.ndarray | Sequence[Sequence[float]],
+        sensed: np.ndarray | Sequence[bool],
+        mean_angle: float,
+        lift_angle: float = math.nan,
+    ) -> None:
+        self.mode = mode
+        self.touching_flags = _flags(touching)
+        self.touched_flags = _flags(touched)
+        self.point_rows = _rows(points)
+        self.normal_rows = _rows(normals)
+        self.sensed_flags = _flags(sensed)
+        self.mean_angle = mean_angle
+        self.lift_angle = lift_angle
 
     touching = _as_array("touching_flags", "bool (m,)")
     touched = _as_array("touched_flags", "bool (m,)")
@@ -182,11 +218,11 @@ class ReflexModes:
     def _decision(self, mean_angle: float, lift_angle: float = math.nan) -> ModeDecision:
         return ModeDecision(
             self.mode,
-            tuple(self._touching),
-            tuple(self._touched),
-            tuple(self._points),
-            tuple(self._normals),
-            tuple(self._sensed),
+            self._touching,
+            self._touched,
+            self._points,
+            self._normals,
+            self._sensed,
             mean_angle,
             lift_angle,
         )
@@ -213,5 +249,6 @@ def as_lists(values: np.ndarray | list) -> list:
 
 
 def _mean(angles: np.ndarray) -> float:
-    """The mean of m < 8 angles [rad], as numpy's ``mean`` (the sum in order, over m)."""
+    """The mean of m angles [rad], as numpy's ``mean`` (:func:`~reflex_envs.geometry.vec3.total`
+    over m)."""
     return total(angles.tolist()) / len(angles)

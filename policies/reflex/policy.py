@@ -119,17 +119,19 @@ class ReflexPolicy:
         return self._hand(self._m).controller
 
     def _hand(self, n_fingertips: int) -> PolicyHand:
-        """The hand with ``n_fingertips`` fingertips, its default controller built on first use
-        with the params' horizon, safety margin and damping."""
+        """The hand with ``n_fingertips`` fingertips, built (:meth:`_new_hand`) and kept on
+        first use."""
         hand = self._hands.get(n_fingertips)
         if hand is None:
-            p = self.params
-            controller = default_controller(n_fingertips, p.horizon, p.min_distance, p.damping)
-            hand = PolicyHand.of(
-                controller, self.method, self.virtual_fingers, self.m_contact_field
-            )
-            self._hands[n_fingertips] = hand
+            hand = self._hands[n_fingertips] = self._new_hand(n_fingertips)
         return hand
+
+    def _new_hand(self, n_fingertips: int) -> PolicyHand:
+        """A hand with ``n_fingertips`` fingertips on its default controller (the params'
+        horizon, safety margin and damping), not kept."""
+        p = self.params
+        controller = default_controller(n_fingertips, p.horizon, p.min_distance, p.damping)
+        return PolicyHand.of(controller, self.method, self.virtual_fingers, self.m_contact_field)
 
     def reset(self) -> None:
         """Start a new episode in every env: closing, nothing retained."""
@@ -156,11 +158,11 @@ class ReflexPolicy:
         ValueError (TypeError for a non-numeric one) naming it, and the policy's state is left
         as it was.
         """
-        hand = self._hand(self._m)
-        flat = hand.check.flat(observation)  # one float observation: the fast path
-        if flat is None:
+        hand = self._hands.get(self._m)  # None before the first observation (not fixed)
+        flat = None if hand is None else hand.check.flat(observation)
+        if flat is None:  # the general path: a batch, another type or m, or an error
             hand, flats, batched = self._checked(observation)
-        else:
+        else:  # one float observation of the current hand: the fast path
             flats, batched = [flat], False
         n = len(flats)
         if episode_start is not None and np.size(episode_start) != n:
@@ -168,7 +170,8 @@ class ReflexPolicy:
                 f"episode_start must have one entry per observation ({n}), "
                 f"got shape {np.shape(episode_start)}"
             )
-        m = hand.n_fingertips
+        m = self._m = hand.n_fingertips  # every check passed: the state may change
+        self._hands[m] = hand
         adjust = hand.field is not None
         for k in range(n):
             if k == len(self._modes):
@@ -191,11 +194,10 @@ class ReflexPolicy:
         """The general path of :meth:`predict`: the hand of the observation's m, its checked
         observations (one, or each of the batch) as the flat float64 vectors of
         :meth:`~reflex_envs.envs.validation.ObservationCheck.flat`, and whether it is a batch;
-        an error is raised before any state changes."""
+        the state is not changed (a new hand is not kept yet)."""
         m = self._m if self._fixed else fingertips_in(observation, self._m)
-        hand = self._hand(m)
+        hand = self._hands.get(m) or self._new_hand(m)
         obs, batch = hand.check(observation)
-        self._m = m
         arrays = [obs[key] for key in OBSERVATION_KEYS]
         if batch is None:
             return hand, [np.concatenate(arrays, axis=None)], False

@@ -7,6 +7,8 @@ dominates on two or three fingertips), operation for operation that of the numpy
 :mod:`policies.reflex.fields` and :mod:`reflex_envs.geometry.vec3` (row sums in order from +0.0,
 as numpy sums a row of 3); numpy's einsum, arctan2 and matrix products are kept where their
 summation order is not a loop's. ``tests/test_reflex_bit_identity.py`` holds the numpy forms.
+Sums of three products are written inline, ``0.0 + x * x + y * y + z * z`` (vec3.dot3's
+arithmetic): a helper call would cost about as much as the sum on these per-step paths.
 """
 
 from __future__ import annotations
@@ -216,7 +218,9 @@ def adjusting_twists(
         rows = field(decision.points, decision.normals, p.adjust_speed).tolist()
     else:
         rows = field_rows(points, normals, p.adjust_speed)
-    peak = max([math.sqrt(dot3(v, v)) for v in rows])
+    lengths = [math.sqrt(dot3(v, v)) for v in rows]
+    # numpy's max: NaN where any length is (Python's max would drop a NaN after the first)
+    peak = math.nan if any(map(math.isnan, lengths)) else max(lengths)
     if peak > p.adjust_speed_max:
         scale = p.adjust_speed_max / peak
         rows = [[x * scale for x in v] for v in rows]

@@ -43,8 +43,11 @@ def dot3(a: Vec3, b: Vec3) -> float:
 
 
 def total(values: Sequence[float]) -> float:
-    """Sum of fewer than 8 floats, as numpy's ``sum`` of such a vector (in order, from +0.0;
-    numpy sums 8 or more pairwise)."""
+    """The sum of m floats, as numpy's ``sum`` of the vector: in order from +0.0 for m < 8,
+    numpy's own sum from m = 8 on (it sums 8 or more contiguous values pairwise; the column
+    sums of :func:`sum_rows` stay in order for any m)."""
+    if len(values) >= 8:
+        return float(np.sum(values))
     s = 0.0
     for v in values:
         s += v
