@@ -51,3 +51,12 @@ def test_env_takes_the_full_step_after_an_outside_change_of_the_state() -> None:
     step_joint_velocity(u.model, reference, u.robot, np.zeros(u.robot.nq), u.config.substeps)
     env.step(action)
     assert _state(u.model, reference) == _state(u.model, u.data)
+
+
+def test_forwarded_step_of_no_substeps_takes_no_step() -> None:
+    env = gym.make("ReflexEnvs/Grasp-v0")
+    env.reset(seed=2)
+    u = env.unwrapped
+    before = (u.data.time, _state(u.model, u.data))
+    step_joint_velocity(u.model, u.data, u.robot, np.zeros(u.robot.nq), 0, forwarded=True)
+    assert (u.data.time, _state(u.model, u.data)) == before

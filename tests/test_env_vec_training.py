@@ -74,6 +74,43 @@ def test_flat_vec_normalize_takes_sb3s_path_for_some_keys() -> None:
     ours.close()
 
 
+class _OneEntryKeyEnv(gym.Env):
+    """Random Dict observations with a one-entry key beside a three-entry one."""
+
+    observation_space = gym.spaces.Dict({
+        "one": gym.spaces.Box(-np.inf, np.inf, (1,), np.float32),
+        "three": gym.spaces.Box(-np.inf, np.inf, (3,), np.float32),
+    })  # fmt: skip
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        scale = np.float32(1e3)  # large values: the sums' rounding shows
+        draw = self.np_random.standard_normal
+        return {"one": (draw(1) * scale + 7).astype(np.float32),
+                "three": (draw(3) * scale - 3).astype(np.float32)}  # fmt: skip
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
+        super().reset(seed=seed)
+        return self._obs(), {}
+
+    def step(self, action: np.ndarray) -> tuple:
+        return self._obs(), 0.0, False, False, {}
+
+
+def test_flat_vec_normalize_takes_sb3s_path_with_a_one_entry_key() -> None:
+    n = 32  # numpy sums a (32,) column pairwise, a (32, 4) array's columns row by row
+    stock = VecNormalize(DummyVecEnv([_OneEntryKeyEnv] * n), norm_reward=False)
+    ours = FlatVecNormalize(ShallowDummyVecEnv([_OneEntryKeyEnv] * n), norm_reward=False)
+    for venv in (stock, ours):
+        venv.seed(5)
+    assert _same(stock.reset(), ours.reset())
+    actions = np.zeros((n, 1), np.float32)
+    for _ in range(5):
+        assert _same(stock.step(actions)[0], ours.step(actions)[0])
+        for key, rms in stock.obs_rms.items():
+            assert _same(rms.mean, ours.obs_rms[key].mean) and _same(rms.var, ours.obs_rms[key].var)
+
+
 def test_training_with_the_lean_stack_gives_the_same_model(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

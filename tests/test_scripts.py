@@ -78,18 +78,18 @@ BENCH_DENOMINATORS = {
     "reflex_qp_median_us": "mink_median_us",
     "solver_shipped_us": None,
     "solver_cone=pyramidal_us": "solver_shipped_us",
-    "grasp_single_env_step_us": None,
-    "grasp_async2_step_us": "grasp_single_env_step_us",
-    "grasp_sync2_step_us": "grasp_single_env_step_us",
+    "grasp_two_envs_in_turn_step_us": None,
+    "grasp_async2_step_us": "grasp_two_envs_in_turn_step_us",
+    "grasp_sync2_step_us": "grasp_two_envs_in_turn_step_us",
     "grasp_async2_worker_step_us": "grasp_env_step_here_us",
     "pipe_round_trip_us": "grasp_env_step_here_us",
     "grasp_async2_vec_step_us": "grasp_env_step_here_us",
-    "grasp_async1_step_us": "grasp_single_env_step_us",
+    "grasp_async1_step_us": "grasp_two_envs_in_turn_step_us",
     "grasp_async2_slowest_us": "grasp_async2_vec_step_us",
     "solver_noslip_iterations=0_us": "solver_shipped_us",
     "recipe_stack_step_us": None,
-    "train_step_us": "recipe_stack_step_us",
-    "train_subproc_step_us": "train_step_us",
+    "train_dummy_step_us": "recipe_stack_step_us",
+    "train_subproc_step_us": "train_dummy_step_us",
     "control_period_ms": None,
     "hardware_p99_ms": "control_period_ms",
 }
@@ -111,6 +111,7 @@ def test_bench_speed_reports_every_figure_beside_its_denominator(tmp_path: Path)
     figures = results["figures"]
     missing = sorted(set(BENCH_DENOMINATORS) - set(figures))
     assert not missing, f"bench_speed lacks {missing}"
+    assert not {"grasp_single_env_step_us", "train_step_us"} & set(figures)  # renamed keys
     for key, figure in figures.items():
         assert math.isfinite(figure["value"]) and figure["value"] > 0, key
         denominator = figure["denominator"]
@@ -129,6 +130,7 @@ def test_bench_speed_reports_every_figure_beside_its_denominator(tmp_path: Path)
     assert set(results["targets"]) <= set(figures)
     assert all(math.isfinite(v) for v in results["checks"].values())
     assert results["checks"]["train_dummy_subproc_same_parameters"] == 1.0  # one model
+    assert results["checks"]["train_dummy_subproc_same_normalizer"] == 1.0
 
 
 def test_bench_speed_figures_reject_missing_denominators_and_non_finite_values() -> None:

@@ -54,13 +54,18 @@ def step_joint_velocity(
     substep then starts at ``mj_step2``, skipping the position and velocity stages (collision,
     kinematics, inertia) that ``mj_step`` would recompute from the same state: the same
     operations on the same values, so the same result bit for bit, about 12 us less. Not with
-    RK4 (``mj_step2`` integrates with Euler) or a control callback (``mj_step1`` calls it).
+    RK4 (``mj_step2`` integrates with Euler) or a control callback (``mj_step1`` calls it). That
+    substep also skips ``mj_checkPos`` and ``mj_checkVel`` (the previous step checked the same
+    state). So after any change to ``model`` or to ``data`` (state, mocap, ``eq_active``, other
+    inputs) since that ``mj_forward``, call ``mujoco.mj_forward`` before passing
+    ``forwarded=True``, or pass False.
     """
     data.ctrl[robot.actuator_ids] = qdot
     bad_qacc = data.warning[_BADQACC]
     bad_before = bad_qacc.number
     step = mujoco.mj_step
-    if forwarded and model.opt.integrator != _RK4 and mujoco.get_mjcb_control() is None:
+    if (forwarded and substeps > 0 and model.opt.integrator != _RK4
+            and mujoco.get_mjcb_control() is None):  # fmt: skip
         mujoco.mj_step2(model, data)
         substeps -= 1
     for _ in range(substeps):

@@ -1,8 +1,11 @@
 """SB3's DummyVecEnv and VecNormalize with the same values for less work per training step.
 
-Both give the same numbers bit for bit as SB3's classes (tests/test_rl.py trains with each and
-compares the parameters); they only drop work that Grasp-v0's Dict observations (nine keys) and
-infos (numpy arrays, a dozen keys) make expensive:
+Both give the same numbers bit for bit as SB3's classes (tests/test_env_vec_training.py steps
+and trains with each and compares the values and the parameters); they only drop work that
+Grasp-v0's Dict observations (nine keys) and infos (numpy arrays, a dozen keys) make expensive.
+They mirror the internals of stable-baselines3 2.9.2 (``DummyVecEnv.step_wait``,
+``_obs_from_buf``, ``VecNormalize.step_wait``, ``normalize_obs``, ``RunningMeanStd.update``):
+if a later SB3 changes those, tests/test_env_vec_training.py fails.
 
 * :class:`ShallowDummyVecEnv`: SB3's ``DummyVecEnv.step_wait`` returns ``deepcopy`` of its
   observation buffers and of every env's ``info``. This one copies each buffer
@@ -14,7 +17,9 @@ infos (numpy arrays, a dozen keys) make expensive:
   key by key after a ``deepcopy``. This one does the same arithmetic once on all keys side by side
   (their flattened entries concatenated): every reduction runs over the batch axis only and every
   other operation is elementwise, so each entry gets the same operations on the same values. The
-  per-key ``obs_rms`` stay the statistics that are saved, synced and read.
+  per-key ``obs_rms`` stay the statistics that are saved, synced and read. A Dict with a
+  one-entry key takes SB3's path: numpy sums that key's (batch,) column pairwise but the fused
+  (batch, entries) array row by row, which rounds differently from 8 samples on.
 """
 
 from __future__ import annotations
@@ -49,13 +54,14 @@ class ShallowDummyVecEnv(DummyVecEnv):
 
 class FlatVecNormalize(VecNormalize):
     """``VecNormalize`` that updates and applies the statistics of every key of a Dict
-    observation at once (the same values; see the module docstring). Other observations, and
-    a Dict whose normalised keys are not all of its keys, take SB3's path."""
+    observation at once (the same values; see the module docstring). Other observations, a Dict
+    whose normalised keys are not all of its keys and one with a one-entry key take SB3's
+    path."""
 
     def _flat(self, obs: object) -> tuple[list[str], np.ndarray] | None:
         """(keys, entries (batch, every key's entries side by side)) when the fused path applies
-        to ``obs`` (a batch of Dict observations or one, every key normalised, one dtype), else
-        None."""
+        to ``obs`` (a batch of Dict observations or one, every key normalised with more than one
+        entry, one dtype), else None."""
         if not (isinstance(obs, dict) and isinstance(self.obs_rms, dict)):
             return None
         keys = list(self.norm_obs_keys or ())
@@ -63,6 +69,8 @@ class FlatVecNormalize(VecNormalize):
             return None
         arrays = [np.asarray(obs[k]) for k in keys]
         shapes = [self.obs_spaces[k].shape for k in keys]
+        if any(int(np.prod(shape, dtype=int)) == 1 for shape in shapes):
+            return None  # reduced pairwise on its own (see the module docstring)
         lead = arrays[0].shape[: arrays[0].ndim - len(shapes[0])]
         if any(a.shape != (*lead, *shape) or a.dtype != arrays[0].dtype
                for a, shape in zip(arrays, shapes, strict=True)):  # fmt: skip
