@@ -191,3 +191,26 @@ def test_track_rejects_a_weight_that_is_not_one_number() -> None:
     controller = FingertipController(MODEL)
     with pytest.raises(ValueError, match="task weight must be one finite number"):
         controller.track(Q_PALM_DOWN, np.zeros((2, 3)), None, np.ones((2, 2)))
+
+
+class LaterBoundedSoftLimit(CollisionLimit):
+    """Soft collision rows that gain a finite upper bound from their second evaluation on."""
+
+    calls = 0
+
+    def compute_constraint(self, kinematics: Kinematics) -> Constraint:
+        G, lower, upper, soft = super().compute_constraint(kinematics)
+        LaterBoundedSoftLimit.calls += 1
+        if LaterBoundedSoftLimit.calls > 1:
+            upper = np.full_like(upper, 1.0)
+        return Constraint(G, lower, upper, soft)
+
+
+def test_a_computed_soft_row_is_checked_at_every_evaluation() -> None:
+    """A computed soft row with a finite upper bound is refused even after the layout's first
+    assembly (the check is not skipped for a layout already seen)."""
+    LaterBoundedSoftLimit.calls = 0
+    kinematics = MujocoKinematics(MODEL)
+    qp = ReflexQP(kinematics, [PostureTask(1e-3)], [LaterBoundedSoftLimit()])  # first: fine
+    with pytest.raises(ValueError, match="soft rows must be lower bounds only"):
+        qp.build(Q_PALM_DOWN)

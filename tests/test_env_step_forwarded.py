@@ -60,3 +60,23 @@ def test_forwarded_step_of_no_substeps_takes_no_step() -> None:
     before = (u.data.time, _state(u.model, u.data))
     step_joint_velocity(u.model, u.data, u.robot, np.zeros(u.robot.nq), 0, forwarded=True)
     assert (u.data.time, _state(u.model, u.data)) == before
+
+
+def test_env_steps_start_at_mj_step2_unless_the_state_was_changed(monkeypatch) -> None:
+    """Ordinary steps take the forwarded path (one mj_step2 each); a step after an outside change
+    of qpos does not."""
+    calls = []
+    step2 = mujoco.mj_step2
+    monkeypatch.setattr(mujoco, "mj_step2", lambda m, d: (calls.append(1), step2(m, d)))
+    env = gym.make("ReflexEnvs/Grasp-v0")
+    env.reset(seed=3)
+    after_reset = len(calls)  # the reset's settling steps take it too
+    action = np.zeros(16, np.float32)
+    action[15] = -1.0
+    for _ in range(3):
+        env.step(action)
+    assert len(calls) == after_reset + 3
+    u = env.unwrapped
+    u.data.qpos[u.robot.qpos_adr[0]] += 0.01
+    env.step(action)
+    assert len(calls) == after_reset + 3

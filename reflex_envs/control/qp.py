@@ -152,17 +152,25 @@ class _Stack:
 
 
 def _checked_rows(row: Constraint, shape: tuple[int, int]) -> Constraint:
-    """The rows of a computed constraint, once their shapes fit the buffer rows (k, nv)."""
+    """The rows of a computed constraint, once their shapes fit the buffer rows (k, nv) and
+    soft rows bound from below only (checked at every evaluation)."""
     if row.G.shape != shape or len(row.upper) != shape[0]:
         raise ValueError(f"constraint rows of shape {row.G.shape} do not fit {shape[1]} joints")
+    _check_soft(row.soft, row.upper)
     return row
 
 
-def _check_soft_rows(b: _Buffers) -> None:
+def _check_soft(soft: bool, upper: np.ndarray) -> None:
     """Soft rows must bound from below only (their shared slack relaxes lower bounds)."""
+    if soft and np.any(np.isfinite(upper)):
+        raise ValueError("soft rows must be lower bounds only (upper = inf)")
+
+
+def _check_soft_rows(b: _Buffers) -> None:
+    """:func:`_check_soft` on every row constraint of ``b`` (for the written rows, once per
+    layout: the shipped limits write infinite upper bounds)."""
     for (_, soft), (_, _, upper) in zip(b.layout, b.rows, strict=True):
-        if soft and np.any(np.isfinite(upper)):
-            raise ValueError("soft rows must be lower bounds only (upper = inf)")
+        _check_soft(soft, upper)
 
 
 def _intersect_boxes(

@@ -169,6 +169,8 @@ class AntipodalEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self._points = np.zeros((m, 3))
         self._outward = np.zeros((m, 3))
         self._angles = np.zeros(m)
+        self._f = 0.0
+        """f = sum of the grasp angles [rad] of the current contacts."""
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -194,6 +196,7 @@ class AntipodalEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         self._params = self.surface.params()
         self._separation = self.min_separation * self.surface.bounding_radius
         self._angles = grasp_angles(self._points, -self._outward)
+        self._f = float(self._angles.sum())
         return self._obs(), self._info()
 
     def _sample_start(self, rng: np.random.Generator) -> np.ndarray:
@@ -218,11 +221,11 @@ class AntipodalEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
             raise RuntimeError(
                 f"projection onto {self.surface!r} failed from {self._points!r} (action {a!r})"
             )
-        f_before = self._angles.sum()
+        f_before = self._f
         self._points, self._outward = points, outward
         self._angles = grasp_angles(points, -outward)
-        f = self._angles.sum()
-        return self._obs(), float(f_before - f), bool(f < self.tolerance), False, self._info()
+        self._f = f = float(self._angles.sum())
+        return self._obs(), f_before - f, f < self.tolerance, False, self._info()
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {
@@ -232,7 +235,7 @@ class AntipodalEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         }
 
     def _info(self) -> dict[str, Any]:
-        f = float(self._angles.sum())
+        f = self._f
         gap = min_pair_distance(self._points)
         degenerate = gap < self._separation
         return {

@@ -22,18 +22,14 @@ import json
 import time
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 
-from reflex_envs.benchmarking import resolve_policy
 from reflex_envs.cli import check_extra, check_output
 from reflex_envs.envs.antipodal import MAX_CONTACTS
-from reflex_envs.evaluation import EpisodeResult, Policy, run_episode
+from reflex_envs.evaluation import EpisodeResult
 from reflex_envs.jobs import table1_contacts
-from reflex_envs.jobs.table1_contacts import run_chunks
 from reflex_envs.jobs.table1_plots import draw_episode, f_deg
 
-ENV_ID = "ReflexEnvs/Antipodal-v0"
 SHAPES = ("ellipsoid", "superquadric", "torus")
 METHODS = ("pgd", "cfgd")
 PAPER = {"pgd": (1, 12, 2), "cfgd": (100, 99, 99)}  # Table I of the paper [%]
@@ -103,44 +99,19 @@ def _parse_contacts(parser: argparse.ArgumentParser, text: str) -> tuple[int, ..
     return tuple(int(t) for t in items)
 
 
-def antipodal_policy(method: str) -> Policy:
-    """The paper's ``method`` ("pgd" or "cfgd") on Antipodal-v0, from the policy registry."""
-    return resolve_policy(f"antipodal_{method}")
-
-
-def run_trial(shape: str, method: str, seed: int, record: bool = False) -> EpisodeResult:
-    """One episode of ``method`` on a ``shape`` surface drawn from ``seed``."""
-    env = gym.make(ENV_ID, shape=shape)
-    try:
-        return run_episode(env, antipodal_policy(method), seed=seed, record=record)
-    finally:
-        env.close()
-
-
-def _run_chunk(shape: str, method: str, seeds: list[int]) -> list[bool]:
-    env = gym.make(ENV_ID, shape=shape)
-    policy = antipodal_policy(method)
-    out = [run_episode(env, policy, seed=s).is_success for s in seeds]
-    env.close()
-    return out
-
-
 def convergence(
     shapes: tuple[str, ...], methods: tuple[str, ...], seeds: list[int], workers: int
 ) -> dict[str, dict[str, list[bool]]]:
-    """Success of every (shape, method, seed); chunked so that progress shows as it goes."""
-    chunk = 10
-    jobs = [
-        (shape, method, seeds[i : i + chunk])
-        for shape in shapes
-        for method in methods
-        for i in range(0, len(seeds), chunk)
-    ]
-    results: dict[str, dict[str, list[bool]]] = {s: {m: [] for m in methods} for s in shapes}
-    outcomes = run_chunks(_run_chunk, jobs, workers, desc="Table I")
-    for (shape, method, _), outcome in zip(jobs, outcomes, strict=True):
-        results[shape][method].extend(outcome)
-    return results
+    """Success of every (shape, method, seed) with two contacts (the m-contact outcomes of
+    :mod:`~reflex_envs.jobs.table1_contacts`: "converged" is the env's success)."""
+    classes, _ = table1_contacts.contact_outcomes(2, shapes, methods, seeds, workers)
+    return {s: {m: [o == "converged" for o in runs] for m, runs in per.items()}
+            for s, per in classes.items()}  # fmt: skip
+
+
+def run_trial(shape: str, method: str, seed: int) -> EpisodeResult:
+    """One recorded two-contact episode of ``method`` on a ``shape`` drawn from ``seed``."""
+    return table1_contacts.run_contact_trial(shape, method, 2, seed, record=True)
 
 
 def print_table(rates: dict[str, dict[str, float]], trials: int) -> None:
@@ -185,7 +156,7 @@ def _plot_fig6(
         pick = next((k for k in range(len(seeds)) if cfgd[k] and not pgd[k]), 0)
         for row, method in enumerate(METHODS):
             ax = fig.add_subplot(2, len(shapes), row * len(shapes) + col + 1, projection="3d")
-            result = run_trial(shape, method, seeds[pick], record=True)
+            result = run_trial(shape, method, seeds[pick])
             draw_episode(ax, shape, seeds[pick], result)
             ax.set_title(
                 f"{method.upper()} on the {shape} (seed {seeds[pick]})\n"
@@ -210,7 +181,7 @@ def _plot_fig7(
     if not failures:
         return
     runs = [
-        (shape, seed, run_trial(shape, "cfgd", seed, record=True)) for shape, seed in failures[:10]
+        (shape, seed, run_trial(shape, "cfgd", seed)) for shape, seed in failures[:10]
     ]
     shape, seed, result = max(runs, key=lambda run: run[2].final_info["f"])
     fig = plt.figure(figsize=(5, 5))

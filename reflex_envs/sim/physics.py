@@ -53,7 +53,7 @@ def step_joint_velocity(
     (nothing changed since, as after this function or :func:`hold_configuration`). The first
     substep then starts at ``mj_step2``, skipping the position and velocity stages (collision,
     kinematics, inertia) that ``mj_step`` would recompute from the same state: the same
-    operations on the same values, so the same result bit for bit, about 12 us less. Not with
+    operations on the same values, so the same result bit for bit, in less time. Not with
     RK4 (``mj_step2`` integrates with Euler) or a control callback (``mj_step1`` calls it). That
     substep also skips ``mj_checkPos`` and ``mj_checkVel`` (the previous step checked the same
     state). So after any change to ``model`` or to ``data`` (state, mocap, ``eq_active``, other

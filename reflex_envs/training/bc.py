@@ -4,7 +4,8 @@ The policy is SB3's own ``MultiInputActorCriticPolicy`` (a ``CombinedExtractor``
 ``Dict`` observation, an MLP, a Gaussian head) on the raw Grasp action space: the 15 joint
 velocity fractions and the lift request the expert sent. Its mean action, the one
 ``predict(deterministic=True)`` returns, is fitted to the expert's by weighted mean squared
-error: the lift request (+1 on one step per episode, -1 on the others) is weighted by
+error: the lift request (+1 where the expert asks for the lift: one step per recorded
+episode, possibly several in DAgger's relabelled ones; -1 on the others) is weighted by
 ``lift_weight`` on its positive steps so that the rare request is learned at all. Observations
 are normalised by frozen dataset statistics (:class:`~reflex_envs.learned.ObservationNormalizer`),
 so the model file pair loads as any trained model (:func:`reflex_envs.learned.load_file`).

@@ -47,7 +47,7 @@ def configure_torch() -> None:
     """torch as training here wants it: one thread (small networks on CPU; more threads only
     contend with the envs) and no argument checks in ``torch.distributions`` (they check each
     action distribution SB3 builds per step and change no value: the same training bit for
-    bit, about 25 us less per policy call)."""
+    bit)."""
     torch.set_num_threads(1)
     torch.distributions.Distribution.set_default_validate_args(False)
 

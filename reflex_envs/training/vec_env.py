@@ -82,11 +82,10 @@ class FlatVecNormalize(VecNormalize):
         """Every key's ``obs_rms`` ``field`` ("mean" or "var"), flattened side by side."""
         return np.concatenate([getattr(self.obs_rms[k], field).ravel() for k in keys])
 
-    def _update_fused(self, obs: object) -> bool:
-        """``obs_rms[k].update(obs[k])`` for every key, computed once on the flattened batch;
-        False (nothing done) where the fused path does not apply or the keys' sample counts
-        differ (statistics set one by one)."""
-        fused = self._flat(obs)
+    def _update_fused(self, fused: tuple[list[str], np.ndarray] | None) -> bool:
+        """``obs_rms[k].update(obs[k])`` for every key, computed once on the flattened batch
+        ``fused`` (:meth:`_flat` of the observation); False (nothing done) where the fused path
+        does not apply or the keys' sample counts differ (statistics set one by one)."""
         if fused is None:
             return False
         keys, flat = fused
@@ -108,7 +107,12 @@ class FlatVecNormalize(VecNormalize):
         return True
 
     def normalize_obs(self, obs: np.ndarray | dict[str, np.ndarray]) -> np.ndarray | dict:
-        fused = self._flat(obs) if self.norm_obs else None
+        return self._normalized(obs, self._flat(obs) if self.norm_obs else None)
+
+    def _normalized(
+        self, obs: np.ndarray | dict[str, np.ndarray], fused: tuple[list[str], np.ndarray] | None
+    ) -> np.ndarray | dict:
+        """:meth:`normalize_obs` of ``obs``, whose :meth:`_flat` is ``fused``."""
         if fused is None:
             return super().normalize_obs(obs)
         keys, flat = fused
@@ -126,13 +130,14 @@ class FlatVecNormalize(VecNormalize):
         """SB3's ``VecNormalize.step_wait``, with the statistics of a Dict batch updated at once."""
         obs, rewards, dones, infos = self.venv.step_wait()
         self.old_obs, self.old_reward = obs, rewards
-        if self.training and self.norm_obs and not self._update_fused(obs):
+        fused = self._flat(obs) if self.norm_obs else None  # flattened once for both uses
+        if self.training and self.norm_obs and not self._update_fused(fused):
             if isinstance(obs, dict) and isinstance(self.obs_rms, dict):
                 for k in self.obs_rms:
                     self.obs_rms[k].update(obs[k])
             else:
                 self.obs_rms.update(obs)
-        obs = self.normalize_obs(obs)
+        obs = self._normalized(obs, fused)
         if self.training:
             self._update_reward(rewards)
         rewards = self.normalize_reward(rewards)
