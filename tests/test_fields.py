@@ -1,26 +1,25 @@
-"""Velocity fields of the reflex controller, eq. (2)-(5), (8), (10)."""
+"""Velocity fields of the reflex controller, eq. (2)-(5), (8), (10): the adjustment fields of
+policies/reflex/fields.py and the per-fingertip fields the twists of policies/reflex/twists.py
+write out, against numpy expressions of the equations."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
-from policies.reflex.fields import (
-    cfgd_velocity,
-    closing_velocity,
-    contact_offset_angle,
-    normal_closing_velocity,
-    orientation_velocity,
-    pgd_velocity,
-    tangent_projection,
-    with_normal_push,
-)
+from policies.reflex.fields import cfgd_velocity, pgd_velocity, tangent_projection
+from policies.reflex.modes import Mode, ModeDecision
+from policies.reflex.params import ReflexParams
+from policies.reflex.twists import adjusting_twists, closing_twists
 from reflex_envs.geometry import (
     Ellipsoid,
     cross_finger_gradient,
     grasp_stability,
     stability_gradient,
 )
+from reflex_envs.geometry.vec3 import cross, dot, norm
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -40,16 +39,46 @@ def _turn(rot: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
     )
 
 
+def _decision(points: np.ndarray, normals: np.ndarray, touching, touched) -> ModeDecision:
+    m = len(points)
+    return ModeDecision(Mode.CLOSING, touching, touched, points, normals, [False] * m, math.nan)
+
+
+def _offset_angle(x: np.ndarray, rot: np.ndarray, c: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """theta_i [rad]: the angle at x_i between the reference direction u = R_i ref and c_i - x_i."""
+    u = np.einsum("mij,j->mi", rot, ref)
+    w = c - x
+    return np.arctan2(norm(cross(u, w)), dot(u, w))
+
+
+def _orientation_field(x, rot, c, ref, params: ReflexParams) -> np.ndarray | None:
+    """The angular velocities [rad/s] of :func:`adjusting_twists` without rolling: eq. (5)."""
+    m = len(x)
+    decision = _decision(c, np.tile([0.0, 0.0, 1.0], (m, 1)), [True] * m, [True] * m)
+    force = np.full(m, params.squeeze_force)
+    return adjusting_twists(decision, x, rot, force, ref, 0.01, _no_field, params)[1]
+
+
+def _no_field(points: np.ndarray, normals: np.ndarray, speed: float) -> np.ndarray:
+    return np.zeros_like(points)
+
+
 def test_closing_moves_each_fingertip_to_the_centroid_at_speed() -> None:
+    """Eq. (2): V_c (x_c - x_i) / |x_c - x_i| for fingertips that never touched."""
     x = np.array([[0.0, 0.05, 0.0], [0.0, -0.03, 0.0], [0.04, 0.0, 0.0]])
-    v = closing_velocity(x, 0.1)
+    p = ReflexParams(closing_speed=0.1)
+    v = closing_twists(_decision(x, np.zeros((3, 3)), [False] * 3, [False] * 3), x, np.zeros(3), p)
     np.testing.assert_allclose(np.linalg.norm(v, axis=1), 0.1)
     np.testing.assert_allclose(_unit(v), _unit(x.mean(axis=0) - x))
 
 
 def test_normal_closing_follows_the_normals() -> None:
+    """Eq. (3): V_c n_i for fingertips that touched before and touch no more."""
     n = _unit(np.array([[1.0, 1.0, 0.0], [0.0, -1.0, 0.0]]))
-    np.testing.assert_allclose(normal_closing_velocity(n, 0.2), 0.2 * n)
+    p = ReflexParams(reclosing_speed=0.2)
+    x = np.array([[0.0, 0.05, 0.0], [0.0, -0.03, 0.0]])
+    v = closing_twists(_decision(x, n, [False] * 2, [True] * 2), x, np.zeros(2), p)
+    np.testing.assert_allclose(v, 0.2 * n)
 
 
 @pytest.mark.parametrize("field", [pgd_velocity, cfgd_velocity])
@@ -79,9 +108,17 @@ def test_pgd_decreases_f_for_a_small_step(rng: np.random.Generator) -> None:
 
 
 def test_normal_push_eases_off_along_the_normal() -> None:
+    """Eq. (10): v_i - V_n n_i, at a hold force that asks for no normal speed of its own."""
     v = np.array([[0.01, 0.0, 0.0], [0.0, 0.01, 0.0]])
     n = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
-    np.testing.assert_allclose(with_normal_push(v, n, 0.002), v - 0.002 * n)
+    p = ReflexParams(normal_speed=0.002, rolling=0.0)
+    x = np.array([[0.0, 0.0, -0.01], [0.0, 0.0, 0.01]])
+    rot = np.stack([np.eye(3)] * 2)
+    linear, _, _ = adjusting_twists(
+        _decision(x + 0.01 * n, n, [True] * 2, [True] * 2), x, rot, np.full(2, p.squeeze_force),
+        np.array([0.0, 0.0, 0.01]), 0.01, lambda c, normals, speed: v.copy(), p,
+    )  # fmt: skip
+    np.testing.assert_allclose(linear, v - 0.002 * n)
 
 
 def test_orientation_field_reduces_theta_at_speed(rng: np.random.Generator) -> None:
@@ -91,27 +128,34 @@ def test_orientation_field_reduces_theta_at_speed(rng: np.random.Generator) -> N
     ref = np.array([0.0, 0.0, 0.01])  # reference point 10 mm out along the fingertip z axis
     c = x + 0.01 * _unit(rng.normal(size=(2, 3)))
     w_speed, dt = 2.0, 1e-5
-    theta = contact_offset_angle(x, rot, c, ref)
-    omega = orientation_velocity(x, rot, c, ref, w_speed)
+    p = ReflexParams(rotation_speed=w_speed, valid_angle=0.0, rolling=0.0)
+    theta = _offset_angle(x, rot, c, ref)
+    omega = _orientation_field(x, rot, c, ref, p)
     np.testing.assert_allclose(np.linalg.norm(omega, axis=1), w_speed)
     rotated = _turn(rot, omega, dt)
     np.testing.assert_allclose(
-        (contact_offset_angle(x, rotated, c, ref) - theta) / dt, -w_speed, rtol=1e-4
+        (_offset_angle(x, rotated, c, ref) - theta) / dt, -w_speed, rtol=1e-4
     )
     # No rotation direction lowers theta faster than W (omega is the steepest descent).
     for _ in range(20):
         other = w_speed * _unit(rng.normal(size=(2, 3)))
         turned = _turn(rot, other, dt)
-        assert np.all((contact_offset_angle(x, turned, c, ref) - theta) / dt >= -w_speed * 1.0001)
+        assert np.all((_offset_angle(x, turned, c, ref) - theta) / dt >= -w_speed * 1.0001)
 
 
-def test_orientation_field_is_zero_at_the_reference_point() -> None:
+def test_orientation_field_is_zero_where_no_axis_is_defined() -> None:
+    """At theta = pi (the contact opposite the reference point) u x w vanishes: no rotation;
+    at theta = 0 (the contact at the reference point) none is asked for."""
     x = np.zeros((2, 3))
     rot = np.stack([np.eye(3)] * 2)
     ref = np.array([0.0, 0.0, 0.01])
-    c = np.array([[0.0, 0.0, 0.01], [0.0, 0.0, 0.01]])
-    np.testing.assert_array_equal(orientation_velocity(x, rot, c, ref, 1.0), 0.0)
-    np.testing.assert_allclose(contact_offset_angle(x, rot, c, ref), 0.0)
+    p = ReflexParams(valid_angle=0.0, rolling=0.0)
+    opposite = np.array([[0.0, 0.0, -0.01], [0.0, 0.0, -0.01]])
+    np.testing.assert_allclose(_offset_angle(x, rot, opposite, ref), np.pi)
+    np.testing.assert_array_equal(_orientation_field(x, rot, opposite, ref, p), 0.0)
+    at_reference = np.array([[0.0, 0.0, 0.01], [0.0, 0.0, 0.01]])
+    np.testing.assert_allclose(_offset_angle(x, rot, at_reference, ref), 0.0)
+    assert _orientation_field(x, rot, at_reference, ref, p) is None
 
 
 def _descend(field, surface, c: np.ndarray, steps: int, step: float) -> np.ndarray:

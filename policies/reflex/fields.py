@@ -1,9 +1,12 @@
-"""Desired fingertip velocity fields of the reflex controller, eq. (2)-(5), (8) and (10).
+"""The adjustment fields of the reflex controller, eq. (4) and (8), and their m-contact variants.
 
-Pure functions of contact and fingertip geometry, world frame, SI units: positions [m], linear
-speeds [m/s], angular speeds [rad/s]. Arrays of m fingertips have shape ``(m, 3)``; fingertip
-orientations have shape ``(m, 3, 3)`` (rotation matrices, fingertip frame -> world). Contact
-normals n_i point out of the fingertip, into the object, as in the paper.
+Pure functions of contact geometry, world frame, SI units: positions [m], linear speeds [m/s].
+Arrays of m contacts have shape ``(m, 3)``; fingertip orientations have shape ``(m, 3, 3)``
+(rotation matrices, fingertip frame -> world). Contact normals n_i point out of the fingertip,
+into the object, as in the paper. The per-fingertip fields of closing, eq. (2) and (3), the
+normal push, eq. (10), and the orientation field, eq. (5), are written out on Python floats in
+:mod:`policies.reflex.twists` (their numpy forms are the reference of
+``tests/test_reflex_bit_identity.py``).
 
 The adjustment fields descend the stability angles phi_i, whose gradients have units [rad/m]:
 their speed parameter V_a then has units [m^2/s] (a speed times a length scale), and the field
@@ -25,7 +28,7 @@ from reflex_envs.geometry import (
     spread_gradient,
     stability_gradient_rows,
 )
-from reflex_envs.geometry.vec3 import cross, dot, norm
+from reflex_envs.geometry.vec3 import dot
 
 # Sums of three products are written inline, 0.0 + x * x + y * y + z * z (vec3.dot3's
 # arithmetic, numpy's row sum of 3 from +0.0): a helper call per row would cost about as
@@ -48,23 +51,6 @@ distance are pushed apart."""
 def tangent_projection(vectors: Array, normals: Array) -> Array:
     """(I - n_i n_i^T) v_i for unit normals n_i, shape ``(m, 3)``."""
     return vectors - dot(vectors, normals)[..., None] * normals
-
-
-def closing_velocity(fingertip_pos: Array, speed: float) -> Array:
-    """Eq. (2): each fingertip toward the centroid of the fingertips at ``speed`` [m/s].
-
-    Args:
-        fingertip_pos: fingertip sphere centres x_i [m], shape ``(m, 3)``.
-        speed: V_c [m/s].
-    """
-    to_centre = fingertip_pos.mean(axis=0) - fingertip_pos
-    dist = norm(to_centre)[:, None]
-    return speed * np.divide(to_centre, dist, out=np.zeros_like(to_centre), where=dist > 0)
-
-
-def normal_closing_velocity(normals: Array, speed: float) -> Array:
-    """Eq. (3): each fingertip along its retained contact normal n_i at ``speed`` V_c [m/s]."""
-    return speed * normals
 
 
 def pgd_velocity(points: Array, normals: Array, speed: float) -> Array:
@@ -208,15 +194,6 @@ def _without_component(v: Array, g: Array) -> Array:
     return v if gg <= 1e-24 else v - (np.sum(v * g) / gg) * g
 
 
-def with_normal_push(velocity: Array, normals: Array, speed: float) -> Array:
-    """Eq. (10): v_i - V_n n_i, a small normal component [m/s] added to an adjustment field.
-
-    With n_i pointing into the object, a positive V_n eases the fingertip off the surface, which
-    the paper needed on hardware against sticky, high-friction fingertip rubber.
-    """
-    return velocity - speed * normals
-
-
 def reference_directions(fingertip_rot: Array, reference_local: Array) -> Array:
     """u_i = R_i (x_{i,r} - x_i) [m], world frame, shape ``(m, 3)``: the reference points as
     seen from the sphere centres (``reference_local`` of shape ``(3,)`` or ``(m, 3)``)."""
@@ -225,43 +202,3 @@ def reference_directions(fingertip_rot: Array, reference_local: Array) -> Array:
     if np.shape(local) != shape:
         local = np.broadcast_to(local, shape)
     return np.einsum("mij,mj->mi", fingertip_rot, local)
-
-
-def contact_offset_angle(
-    fingertip_pos: Array, fingertip_rot: Array, contact_points: Array, reference_local: Array
-) -> Array:
-    """theta_i [rad]: angle at the sphere centre between the reference point and the contact.
-
-    Args:
-        fingertip_pos: sphere centres x_i [m], world frame, shape ``(m, 3)``.
-        fingertip_rot: orientations R_i (fingertip -> world), shape ``(m, 3, 3)``.
-        contact_points: contact points c_i [m], world frame, shape ``(m, 3)``.
-        reference_local: x_{i,r} - x_i in the fingertip frame [m], shape ``(3,)`` or ``(m, 3)``.
-    """
-    u = reference_directions(fingertip_rot, reference_local)
-    w = contact_points - fingertip_pos
-    return np.arctan2(norm(cross(u, w)), dot(u, w))
-
-
-def orientation_velocity(
-    fingertip_pos: Array,
-    fingertip_rot: Array,
-    contact_points: Array,
-    reference_local: Array,
-    speed: float,
-) -> Array:
-    """Eq. (5): angular velocity [rad/s, world frame] that turns the reference point to the contact.
-
-    With u = R_i r (the reference direction) and w = c_i - x_i, rotating the fingertip at omega
-    changes theta_i at d theta / dt = omega . (u x d theta / du), so the (unit-norm) gradient of
-    theta_i with respect to the fingertip's angular velocity is -(u x w) / |u x w|. The field
-    omega = -W grad = W (u x w) / |u x w| reduces theta_i at exactly W [rad/s]; this is the
-    direction of eq. (5)'s -W [d theta / dR R^T]_vec. It is zero where theta_i is 0 or pi.
-    Arguments as in :func:`contact_offset_angle`, plus ``speed`` W [rad/s].
-    """
-    u = reference_directions(fingertip_rot, reference_local)
-    w = contact_points - fingertip_pos
-    axis = cross(u, w)
-    length = norm(axis)[:, None]
-    scale = (norm(u) * norm(w))[:, None]
-    return speed * np.divide(axis, length, out=np.zeros_like(axis), where=length > 1e-12 * scale)

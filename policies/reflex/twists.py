@@ -3,8 +3,8 @@
 Gripper closing (:func:`closing_twists`: eq. (2), (3) and the hold), grasp adjustment
 (:func:`adjusting_twists`: eq. (4) or (8), (10), (5) and rolling), per fingertip in the world
 frame. The per-step arithmetic runs on Python floats, m rows of 3 (numpy's per-call cost
-dominates on two or three fingertips), operation for operation that of the numpy expressions of
-:mod:`policies.reflex.fields` and :mod:`reflex_envs.geometry.vec3` (row sums in order from +0.0,
+dominates on two or three fingertips), operation for operation that of numpy expressions on
+:mod:`reflex_envs.geometry.vec3` and :mod:`policies.reflex.fields` (row sums in order from +0.0,
 as numpy sums a row of 3); numpy's einsum, arctan2 and matrix products are kept where their
 summation order is not a loop's. ``tests/test_reflex_bit_identity.py`` holds the numpy forms.
 Sums of three products are written inline, ``0.0 + x * x + y * y + z * z`` (vec3.dot3's
@@ -140,9 +140,8 @@ def closing_twists(
     A fingertip that has never touched follows eq. (2) toward the centroid at
     ``closing_speed``; one that has touched closes along its retained normal, eq. (3), at
     ``reclosing_speed``; one that touches now holds ``hold_force`` [N] (None:
-    ``squeeze_force``) along its normal. Plain Python floats per fingertip, the arithmetic of
-    :func:`~policies.reflex.fields.closing_velocity` and
-    :func:`~policies.reflex.fields.normal_closing_velocity`.
+    ``squeeze_force``) along its normal. Plain Python floats per fingertip: eq. (2),
+    V_c (cbar - x_i) / |cbar - x_i| (0 where it vanishes), and eq. (3), V_c n_i.
 
     Args:
         decision: This step's contacts (touching, touched, retained normals).
@@ -191,10 +190,10 @@ def adjusting_twists(
     plus :func:`holding_speed` and eq. (10) along n_i. Angular: ``rolling`` x
     :func:`rolling_velocity`, replaced by eq. (5) where theta_i > delta (alpha_i = 1). Angular
     residuals are weighted alpha_i r^2 (r the fingertip radius), so that the angular term counts
-    in surface speed [m/s] like the linear one. Plain Python floats per fingertip, the
-    arithmetic of :func:`~policies.reflex.fields.with_normal_push`,
-    :func:`~policies.reflex.fields.contact_offset_angle` and
-    :func:`~policies.reflex.fields.orientation_velocity`.
+    in surface speed [m/s] like the linear one. Plain Python floats per fingertip: eq. (10),
+    v_i - V_n n_i; theta_i, the angle at x_i between u = R_i r_i and w = c_i - x_i; eq. (5),
+    W (u x w) / |u x w| [rad/s] (0 where theta_i is 0 or pi), which lowers theta_i at exactly W
+    (docs/geometry.md).
 
     Args:
         decision: This step's retained contacts c_i, n_i.
@@ -257,7 +256,7 @@ def adjusting_twists(
     else:
         angular = [[0.0, 0.0, 0.0] for _ in rows]
     for i, r in enumerate(rotate):
-        if r:  # eq. (5), orientation_velocity's arithmetic
+        if r:  # eq. (5): W (u x w) / |u x w|
             scale = math.sqrt(dot3(u[i], u[i])) * math.sqrt(dot3(w[i], w[i]))
             big = sines[i] > 1e-12 * scale
             angular[i] = [p.rotation_speed * (a / sines[i] if big else 0.0) for a in axes[i]]
