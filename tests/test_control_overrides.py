@@ -4,12 +4,17 @@ buffers of any layout are filled."""
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
+from types import ModuleType
 
 import numpy as np
 import pytest
 
+from reflex_envs import control
 from reflex_envs.control import (
+    DEFAULT_COLLISION_PAIRS,
+    AngularVelocityTask,
     CollisionLimit,
     Constraint,
     FingertipController,
@@ -17,6 +22,7 @@ from reflex_envs.control import (
     JointPositionLimit,
     JointVelocityLimit,
     Kinematics,
+    Limit,
     LinearVelocityTask,
     MujocoKinematics,
     PairDistances,
@@ -24,6 +30,7 @@ from reflex_envs.control import (
     ReflexQP,
     Residual,
     SiteVelocityTask,
+    Task,
     default_limits,
 )
 from reflex_envs.sim.robot import JOINTS, RobotInfo
@@ -36,43 +43,54 @@ MODEL = build_controller_model()
 ROBOT = RobotInfo.from_model(MODEL)
 
 
-class DoubledLinear(LinearVelocityTask):
-    """A fingertip task whose own residual is twice the linear one (weight 4)."""
-
-    calls = 0
-
-    def compute_residual(self, kinematics: Kinematics) -> Residual:
-        DoubledLinear.calls += 1
-        A, b = super().compute_residual(kinematics)
-        return Residual(2.0 * A, 2.0 * b)
-
-
 class PlanarVelocityTask(SiteVelocityTask):
     """The site's world x and y velocity only (two rows)."""
 
     rows = slice(0, 2)
 
 
-class ShiftedCollisionLimit(CollisionLimit):
-    """Collision rows asking each pair for 0.1 m/s more separation."""
+def doubled(residual: Residual) -> Residual:
+    return Residual(2.0 * residual.A, 2.0 * residual.b)
+
+
+def tightened(constraint: Constraint) -> Constraint:
+    """A hundredth of the bounds: the boxes then bind at Q_PALM_DOWN (the position box as well)."""
+    G, lower, upper, soft = constraint
+    return Constraint(G, 0.01 * lower, 0.01 * upper, soft)
+
+
+class Doubled:
+    """Mixed in before a shipped task: its own residual, twice the shipped one."""
+
+    def compute_residual(self, kinematics: Kinematics) -> Residual:
+        return doubled(super().compute_residual(kinematics))
+
+
+class Tightened:
+    """Mixed in before a shipped limit: its own constraint, tightened."""
 
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
-        G, lower, upper, soft = super().compute_constraint(kinematics)
-        return Constraint(G, lower + 0.1, upper, soft)
+        return tightened(super().compute_constraint(kinematics))
 
 
-class HalvedVelocityLimit(JointVelocityLimit):
+class EvaluatedTask(Task):
+    """No shipped task (so always evaluated): ``doubled`` of ``inner``'s residual."""
+
+    def __init__(self, inner: Task):
+        self.inner = inner
+
+    def compute_residual(self, kinematics: Kinematics) -> Residual:
+        return doubled(self.inner.compute_residual(kinematics))
+
+
+class EvaluatedLimit(Limit):
+    """No shipped limit (so always evaluated): ``tightened`` of ``inner``'s rows or box."""
+
+    def __init__(self, inner: Limit):
+        self.inner = inner
+
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
-        _, lower, upper, _ = super().compute_constraint(kinematics)
-        return Constraint(None, 0.5 * lower, 0.5 * upper)
-
-
-class FrozenPositionLimit(JointPositionLimit):
-    """A position box that holds every joint still."""
-
-    def compute_constraint(self, kinematics: Kinematics) -> Constraint:
-        _, lower, upper, _ = super().compute_constraint(kinematics)
-        return Constraint(None, 0.0 * lower, 0.0 * upper)
+        return tightened(self.inner.compute_constraint(kinematics))
 
 
 class OldProtocol:
@@ -111,16 +129,68 @@ def problem_bytes(qp: ReflexQP, q: np.ndarray) -> list[bytes]:
     return [np.ascontiguousarray(a).tobytes() for a in arrays]
 
 
-def test_an_overridden_task_residual_is_the_one_solved() -> None:
-    doubled = DoubledLinear("fingertip1")
-    weighted = LinearVelocityTask("fingertip1", weight=4.0)
-    for task in (doubled, weighted):
+SHIPPED_TASKS = {
+    LinearVelocityTask: lambda cls: cls("fingertip1", weight=0.7),
+    AngularVelocityTask: lambda cls: cls("fingertip1", weight=0.3),
+    PostureTask: lambda cls: cls(1e-3, posture=Q_PALM_DOWN + 0.1, gain=2.0),
+}
+"""Every shipped task class, and how to build one (targets are set by the test)."""
+
+SHIPPED_LIMITS = {
+    JointVelocityLimit: lambda cls: cls.from_robot(ROBOT),
+    JointPositionLimit: lambda cls: cls.from_robot(ROBOT, 0.05),
+    CollisionLimit: lambda cls: cls(DEFAULT_COLLISION_PAIRS, 0.05, 0.003, True),
+}
+"""Every shipped limit class, and how to build one as :func:`default_limits` does."""
+
+
+def _shipped(package: ModuleType, base: type) -> set[type]:
+    """The concrete subclasses of ``base`` a package exports (SiteVelocityTask, which picks no
+    rows, is the base of the two site tasks)."""
+    exported = (getattr(package, name) for name in package.__all__)
+    return {c for c in exported if isinstance(c, type) and issubclass(c, base)
+            and not inspect.isabstract(c) and c is not SiteVelocityTask}  # fmt: skip
+
+
+def test_every_shipped_task_and_limit_is_tested_here() -> None:
+    assert _shipped(control.tasks, Task) == set(SHIPPED_TASKS)
+    assert _shipped(control.limits, Limit) == set(SHIPPED_LIMITS)
+
+
+def _targeted(task: Task) -> Task:
+    if isinstance(task, SiteVelocityTask):
         task.set_target([0.01, -0.02, 0.03])
-    calls = DoubledLinear.calls
-    qp = fingertip_qp(MujocoKinematics(MODEL), [doubled])
-    reference = fingertip_qp(MujocoKinematics(MODEL), [weighted])
-    assert problem_bytes(qp, Q_PALM_DOWN) == problem_bytes(reference, Q_PALM_DOWN)
-    assert DoubledLinear.calls > calls
+    return task
+
+
+@pytest.mark.parametrize("shipped", list(SHIPPED_TASKS), ids=lambda c: c.__name__)
+def test_an_overridden_task_residual_is_the_one_solved(shipped: type) -> None:
+    """A subclass of a shipped task that overrides ``compute_residual`` solves the problem of
+    its own residual, not of the shipped fast path."""
+    make = SHIPPED_TASKS[shipped]
+    override = _targeted(make(type(f"Doubled{shipped.__name__}", (Doubled, shipped), {})))
+    reference = EvaluatedTask(_targeted(make(shipped)))
+    plain = _targeted(make(shipped))
+    built = [
+        problem_bytes(fingertip_qp(MujocoKinematics(MODEL), [task]), Q_PALM_DOWN)
+        for task in (override, reference, plain)
+    ]
+    assert built[0] == built[1] != built[2]
+
+
+@pytest.mark.parametrize("shipped", list(SHIPPED_LIMITS), ids=lambda c: c.__name__)
+def test_an_overridden_limit_constraint_is_the_one_solved(shipped: type) -> None:
+    """A subclass of a shipped limit that overrides ``compute_constraint`` bounds the problem
+    by its own rows or box, not by the shipped fast path."""
+    make = SHIPPED_LIMITS[shipped]
+    others = [limit for limit in default_limits(ROBOT) if type(limit) is not shipped]
+    override = make(type(f"Tightened{shipped.__name__}", (Tightened, shipped), {}))
+    reference = EvaluatedLimit(make(shipped))
+    built = [
+        problem_bytes(fingertip_qp(MujocoKinematics(MODEL), [], [*others, limit]), Q_PALM_DOWN)
+        for limit in (override, reference, make(shipped))
+    ]
+    assert built[0] == built[1] != built[2]
 
 
 def test_a_site_task_of_two_rows_tracks_them() -> None:
@@ -133,25 +203,6 @@ def test_a_site_task_of_two_rows_tracks_them() -> None:
     np.testing.assert_allclose(jacobian @ result.qdot, [0.02, -0.01], atol=1e-5)
     with pytest.raises(ValueError, match="2 finite numbers"):
         task.set_target([0.0, 0.0, 0.0])
-
-
-def built_box_and_rows(limits: Sequence) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """x_lower and x_upper of the joints and the row lower bounds at Q_PALM_DOWN."""
-    qp = fingertip_qp(MujocoKinematics(MODEL), [LinearVelocityTask("fingertip1")], limits)
-    p = qp.build(Q_PALM_DOWN)
-    return p.x_lower[:-1], p.x_upper[:-1], p.row_lower
-
-
-def test_overridden_limit_constraints_are_the_ones_solved() -> None:
-    plain = built_box_and_rows(default_limits(ROBOT))
-    shifted = built_box_and_rows([*default_limits(ROBOT)[:2], ShiftedCollisionLimit()])
-    assert np.array_equal(shifted[2], plain[2] + 0.1)
-    halved = built_box_and_rows([HalvedVelocityLimit(ROBOT.v_max), *default_limits(ROBOT)[1:]])
-    assert np.array_equal(halved[1], np.minimum(plain[1], 0.5 * ROBOT.v_max))
-    limits = default_limits(ROBOT)
-    frozen = FrozenPositionLimit(ROBOT.q_min, ROBOT.q_max, limits[1].horizon)
-    held = built_box_and_rows([limits[0], frozen, limits[2]])
-    assert not held[0].any() and not held[1].any() and plain[1].all()
 
 
 def test_a_backend_without_write_methods_solves_bit_for_bit_as_the_fast_path() -> None:
