@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from reflex_envs.benchmarking.contact_outcomes import OUTCOMES
-from reflex_envs.jobs import reproduce_table1
+from reflex_envs.jobs import reproduce_table1, table1_contacts
 
 
 def test_contacts_tables_and_json_keyed_by_m(tmp_path: Path, capsys) -> None:
@@ -54,3 +54,16 @@ def test_bad_contact_arguments_are_rejected(args: list[str], message: str, capsy
     with pytest.raises(SystemExit):
         reproduce_table1.parse_args(args)
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("method", [*reproduce_table1.METHODS, *table1_contacts.VARIANTS])
+def test_each_method_resolves_through_the_policy_specs(method: str) -> None:
+    policy = table1_contacts.contact_policy(method)
+    assert type(policy).__name__ == "AntipodalPolicy" and policy.method == method
+
+
+def test_chunks_on_two_workers_are_those_of_one_in_job_order() -> None:
+    jobs = [("ellipsoid", "cfgd", 3, [0, 1]), ("torus", "cfgd_barrier", 3, [2])]
+    serial = table1_contacts.run_chunks(jobs, 1, desc="one")
+    assert table1_contacts.run_chunks(jobs, 2, desc="two") == serial
+    assert [len(chunk) for chunk in serial] == [2, 1]

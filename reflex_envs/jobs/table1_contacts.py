@@ -9,8 +9,7 @@ below the tolerance with every pair of contacts at least the separation apart
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from contextlib import closing
 from pathlib import Path
 
 import gymnasium as gym
@@ -18,6 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 from reflex_envs.benchmarking import resolve_policy
+from reflex_envs.benchmarking.backends import LocalBackend
 from reflex_envs.benchmarking.contact_outcomes import OUTCOMES, classify_outcome
 from reflex_envs.benchmarking.summary import binomial_ci95
 from reflex_envs.evaluation import EpisodeResult, Policy, run_episode
@@ -29,13 +29,16 @@ CHUNK = 10
 """Seeds per job (progress shows per chunk)."""
 
 
+VARIANT_SPECS = "policies.reflex.variants:antipodal_{}"
+"""The policy spec of a variant (``module:attr``; this layer imports nothing of the policies
+package)."""
+
+
 def contact_policy(method: str) -> Policy:
-    """The Antipodal-v0 policy running ``method``: the registry's ``antipodal_pgd`` or
-    ``antipodal_cfgd``, or, for a variant, that policy's class built with the variant's name
-    (this layer imports nothing from the policies package)."""
-    if method in ("pgd", "cfgd"):
-        return resolve_policy(f"antipodal_{method}")
-    return type(resolve_policy("antipodal_cfgd"))(method)
+    """The Antipodal-v0 policy running ``method``, resolved as a benchmark spec: the registered
+    ``antipodal_pgd`` or ``antipodal_cfgd``, or a variant's :data:`VARIANT_SPECS`."""
+    spec = f"antipodal_{method}" if method in ("pgd", "cfgd") else VARIANT_SPECS.format(method)
+    return resolve_policy(spec)
 
 
 def run_contact_trial(
@@ -49,10 +52,13 @@ def run_contact_trial(
         env.close()
 
 
-def _run_chunk(
-    shape: str, method: str, n_contacts: int, seeds: list[int]
-) -> list[tuple[str, float]]:
+ChunkJob = tuple[str, str, int, list[int]]
+"""(shape, method, contacts, seeds) of a chunk of episodes."""
+
+
+def _run_chunk(job: ChunkJob) -> list[tuple[str, float]]:
     """(outcome, closest pair distance at the end / bounding radius) for each seed."""
+    shape, method, n_contacts, seeds = job
     env = gym.make(ENV_ID, shape=shape, n_contacts=n_contacts)
     policy = contact_policy(method)
     step = env.unwrapped.step_length
@@ -65,20 +71,16 @@ def _run_chunk(
     return out
 
 
-def run_chunks(fn: Callable[..., list], jobs: list[tuple], workers: int, desc: str) -> list:
-    """``[fn(*job) for job in jobs]``, on ``workers`` processes if more than one, with progress."""
-    outcomes = []
+def run_chunks(jobs: list[ChunkJob], workers: int, desc: str) -> list[list[tuple[str, float]]]:
+    """:func:`_run_chunk` of every job, in their order, on the benchmark's local backend (this
+    process, or ``workers`` spawned processes), with progress per chunk."""
+    outcomes: dict[int, list[tuple[str, float]]] = {}
     with tqdm(total=len(jobs), unit="chunk", desc=desc) as bar:
-        if workers > 1:
-            with ProcessPoolExecutor(workers) as pool:
-                for fut in [pool.submit(fn, *job) for job in jobs]:
-                    outcomes.append(fut.result())
-                    bar.update()
-        else:
-            for job in jobs:
-                outcomes.append(fn(*job))
+        with closing(LocalBackend().run(jobs, workers, task=_run_chunk)) as finished:
+            for index, outcome in finished:
+                outcomes[index] = outcome
                 bar.update()
-    return outcomes
+    return [outcomes[i] for i in range(len(jobs))]
 
 
 def contact_outcomes(
@@ -96,7 +98,7 @@ def contact_outcomes(
         for method in methods
         for i in range(0, len(seeds), CHUNK)
     ]
-    outcomes = run_chunks(_run_chunk, jobs, workers, desc=f"Table I, m = {n_contacts}")
+    outcomes = run_chunks(jobs, workers, desc=f"Table I, m = {n_contacts}")
     results: dict[str, dict[str, list[str]]] = {s: {m: [] for m in methods} for s in shapes}
     gaps: dict[str, dict[str, list[float]]] = {s: {m: [] for m in methods} for s in shapes}
     for (shape, method, _, _), outcome in zip(jobs, outcomes, strict=True):
