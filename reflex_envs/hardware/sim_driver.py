@@ -10,7 +10,12 @@ from typing import Any
 import numpy as np
 
 from reflex_envs.envs.grasp import GraspEnv, home_configuration
-from reflex_envs.envs.grasp_interface import EPISODE_METRIC_KEYS, N_JOINTS, encode_action
+from reflex_envs.envs.grasp_interface import (
+    EPISODE_METRIC_KEYS,
+    N_JOINTS,
+    encode_action,
+    encode_velocities,
+)
 from reflex_envs.hardware.driver import EpisodeOutcome, JointLimits, RobotDriver, RobotState
 from reflex_envs.sensors import TactileNoise, TactileReading
 from reflex_envs.sim.objects import PAPER_FAMILIES
@@ -119,7 +124,7 @@ class SimDriver(RobotDriver):
 
     def command(self, qdot: np.ndarray, lift: bool) -> None:
         self._started = True
-        self._action = encode_action(np.clip(qdot / self._limits.v_max, -1.0, 1.0), lift)
+        self._action = encode_velocities(qdot, self._limits.v_max, lift)
 
     def hold(self) -> None:
         self._action = encode_action(np.zeros(N_JOINTS), lift=False)
