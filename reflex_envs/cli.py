@@ -1,5 +1,6 @@
-"""Command-line helpers shared by the jobs (:mod:`reflex_envs.jobs`): the docstring parser, and
-the checks every job makes before its first episode (extras, output paths, env ids)."""
+"""Command-line helpers shared by the jobs (:mod:`reflex_envs.jobs`) and scripts: the docstring
+parser, the checks every job makes before its first episode (extras, output paths, env ids), and
+the seed ranges of the scripts that read benchmark JSON."""
 
 from __future__ import annotations
 
@@ -71,3 +72,24 @@ def check_env_ids(
     unknown = [e for e in env_ids if e not in valid]
     if unknown:
         parser.error(f"{option}: unsupported env ids {unknown}; valid: {', '.join(valid)}")
+
+
+SEED_RANGES = "FIRST-LAST,..."
+"""The metavar of a ``--seeds`` option parsed by :func:`seed_ranges`."""
+
+
+def seed_ranges(text: str) -> frozenset[int]:
+    """The seeds of ``FIRST-LAST[,FIRST-LAST...]``, each range inclusive (``SEED`` alone is one
+    seed; ``FIRST:LAST`` reads as ``FIRST-LAST``): an argparse ``type`` whose error names the
+    part that is no range."""
+    seeds: set[int] = set()
+    for part in text.split(","):
+        first, _, last = part.strip().replace(":", "-").partition("-")
+        last = last or first
+        if not (first.isdigit() and last.isdigit()) or int(first) > int(last):
+            raise argparse.ArgumentTypeError(
+                f"{part!r} is no seed range: give {SEED_RANGES} (non-negative integers, "
+                f"FIRST <= LAST), got {text!r}"
+            )
+        seeds.update(range(int(first), int(last) + 1))
+    return frozenset(seeds)

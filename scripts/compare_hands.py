@@ -7,7 +7,7 @@ pose and pre-grasp draw where both envs draw them alike). Prints a Markdown tabl
 and env the episodes, lift success and success after the disturbance, each with its exact
 95 % interval; then per policy the paired episodes, how many only A or only B survived, and the
 exact two-sided McNemar p-value (a binomial test on those discordant pairs); ``--versus POLICY``
-pairs every policy with POLICY on each env the same way; ``--seeds FIRST:LAST`` keeps only
+pairs every policy with POLICY on each env the same way; ``--seeds FIRST-LAST,...`` keeps only
 those seeds (e.g. the seeds both runs share). ``--out`` draws the rates with their
 intervals as bars, one group per policy.
 
@@ -19,14 +19,13 @@ intervals as bars, one group per policy.
 from __future__ import annotations
 
 import argparse
-import json
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from scipy.stats import binomtest
 
-from reflex_envs.benchmarking.summary import binomial_ci95
+from reflex_envs.benchmarking.summary import binomial_ci95, json_episodes
+from reflex_envs.cli import SEED_RANGES, seed_ranges
 
 POLICY_ORDER = ("vanilla", "pgd", "cfgd")
 """Policies in table and figure order (others follow in their first order)."""
@@ -47,11 +46,6 @@ def rate_ci(successes: int, trials: int) -> tuple[float, float, float]:
     """Rate and exact (Clopper-Pearson) 95 % interval."""
     low, high = binomial_ci95(successes, trials)
     return successes / trials, low, high
-
-
-def load_episodes(paths: Sequence[Path]) -> list[dict]:
-    """The ``episodes`` of every file."""
-    return [e for path in paths for e in json.loads(path.read_text())["episodes"]]
 
 
 def policies_of(episodes: list[dict]) -> list[str]:
@@ -162,17 +156,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="legend names of A and B, comma-separated")  # fmt: skip
     parser.add_argument("--versus", metavar="POLICY",
                         help="also pair each policy with POLICY on every env's seeds")  # fmt: skip
-    parser.add_argument("--seeds", metavar="FIRST:LAST",
-                        help="keep only episodes with FIRST <= seed <= LAST")  # fmt: skip
+    parser.add_argument("--seeds", type=seed_ranges, metavar=SEED_RANGES,
+                        help="only episodes of these seeds (each range inclusive)")  # fmt: skip
     parser.add_argument("--out", type=Path, help="PNG to write (optional)")
     parser.add_argument("--title", default="", help="figure title (e.g. the regime)")
     args = parser.parse_args(argv)
-    episodes = load_episodes(args.json)
-    if args.seeds:
-        first, _, last = args.seeds.partition(":")
-        if not (first.isdigit() and last.isdigit()):
-            parser.error(f"--seeds takes FIRST:LAST (two integers), got {args.seeds!r}")
-        episodes = [e for e in episodes if int(first) <= e["seed"] <= int(last)]
+    episodes = json_episodes(args.json, args.seeds)
     envs = (args.a, args.b)
     missing = [env for env in envs if not any(e["env"] == env for e in episodes)]
     if missing:

@@ -21,14 +21,15 @@ exact 95 % intervals, the angle at lift and how the episodes ended:
 from __future__ import annotations
 
 import argparse
-import json
+from collections.abc import Set
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from reflex_envs.benchmarking.summary import binomial_ci95, iqr, median
+from reflex_envs.benchmarking.summary import binomial_ci95, iqr, json_episodes, median
+from reflex_envs.cli import SEED_RANGES, seed_ranges
 
 
 @dataclass(frozen=True)
@@ -67,13 +68,12 @@ class Row:
         return sum(bool(e["lifted"]) and e["angle_at_lift_deg"] is None for e in self.episodes)
 
 
-def rows(paths: list[Path], policies: list[str], seeds: set[int] | None) -> list[Row]:
+def rows(paths: list[Path], policies: list[str], seeds: Set[int] | None) -> list[Row]:
     """Per env id (in first-seen order) and policy (in ``policies`` order)."""
     found: dict[tuple[str, str], dict[int, dict]] = {}
-    for path in paths:
-        for e in json.loads(path.read_text())["episodes"]:
-            if e["policy"] in policies and (seeds is None or e["seed"] in seeds):
-                found.setdefault((e["env"], e["policy"]), {}).setdefault(e["seed"], e)
+    for e in json_episodes(paths, seeds):
+        if e["policy"] in policies:
+            found.setdefault((e["env"], e["policy"]), {}).setdefault(e["seed"], e)
     envs = list(dict.fromkeys(env for env, _ in found))
     return [Row(env, p, sorted(found[env, p].values(), key=lambda e: e["seed"]))
             for env in envs for p in policies if (env, p) in found]  # fmt: skip
@@ -148,16 +148,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--bench", type=Path, nargs="+", required=True)
     parser.add_argument("--policies", required=True, help="comma-separated, in plot order")
-    parser.add_argument("--seeds", metavar="FIRST-LAST,...", help="only these seeds")
+    parser.add_argument("--seeds", type=seed_ranges, metavar=SEED_RANGES,
+                        help="only these seeds (each range inclusive)")  # fmt: skip
     parser.add_argument("--table", action="store_true", help="print the Markdown table only")
     parser.add_argument("--out", type=Path, default=Path("docs/figures"))
     args = parser.parse_args(argv)
     policies = [p.strip() for p in args.policies.split(",") if p.strip()]
-    seeds = None
-    if args.seeds:
-        bounds = [part.partition("-") for part in args.seeds.split(",")]
-        seeds = {s for first, _, last in bounds for s in range(int(first), int(last) + 1)}
-    found = rows(args.bench, policies, seeds)
+    found = rows(args.bench, policies, args.seeds)
     if not found:
         parser.error("no episodes of these policies (and seeds) in the files")
     if args.table:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 import re
 import subprocess
@@ -13,7 +14,7 @@ import pytest
 
 import reflex_envs  # noqa: F401  (registers the environments)
 from reflex_envs import extras
-from reflex_envs.cli import unwritable_reason
+from reflex_envs.cli import seed_ranges, unwritable_reason
 from reflex_envs.jobs import (
     bench_speed,
     benchmark,
@@ -238,3 +239,10 @@ def test_rendering_with_egl_and_a_late_mujoco_gl(tmp_path: Path) -> None:
     done = _headless(late, tmp_path)
     assert done.returncode == 0, done.stderr
     assert "MUJOCO_GL=egl was set after mujoco was imported" in done.stdout.splitlines()[0]
+
+
+def test_seed_ranges_read_inclusive_ranges_and_name_a_bad_part() -> None:
+    assert seed_ranges("3-5,10,20:21") == {3, 4, 5, 10, 20, 21}
+    for bad in ("5-3", "a-b", "1-2,", "-1-3", "1.5"):
+        with pytest.raises(argparse.ArgumentTypeError, match="is no seed range"):
+            seed_ranges(bad)

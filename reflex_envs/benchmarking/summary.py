@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Container, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -158,6 +159,17 @@ def families_of(records: Iterable[EpisodeRecord]) -> list[str]:
     present = {r.object_family for r in records}
     order = {f: i for i, f in enumerate(FAMILIES)}
     return sorted(present, key=lambda f: (order.get(f, len(order)), f))
+
+
+def json_episodes(paths: Iterable[Path], seeds: Container[int] | None = None) -> list[dict]:
+    """The ``episodes`` of benchmark JSON files (:func:`results_json`), file by file in order;
+    only those whose seed is in ``seeds`` (None: all)."""
+    return [
+        e
+        for path in paths
+        for e in json.loads(Path(path).read_text())["episodes"]
+        if seeds is None or e["seed"] in seeds
+    ]
 
 
 def results_json(records: Sequence[EpisodeRecord], settings: dict[str, Any]) -> dict[str, Any]:
