@@ -1,11 +1,12 @@
 """DAgger-style relabelling: the learner drives, the expert labels what the learner visits.
 
 Each episode runs the learner (a policy spec, e.g. the ``PATH.zip`` of the model being trained)
-on a fresh env; the expert (``cfgd``) runs in shadow: it sees every observation of the episode,
-in order, so its mode machine (closing, adjusting, lift) follows the learner's episode, and its
-action on each observation is that observation's label. Labels stop at the learner's lift
-request (after it the env runs the scripted lift test). Episodes run as cells on the
-benchmark's backends, so the labels do not depend on the worker count.
+on a fresh env, in the evaluation's episode loop (:func:`~reflex_envs.evaluation.run_episode`);
+the expert (``cfgd``) runs in shadow (:class:`ShadowedLearner`): it sees every observation of
+the episode, in order, so its mode machine (closing, adjusting, lift) follows the learner's
+episode, and its action on each observation is that observation's label. Labels stop at the
+learner's lift request (after it the env runs the scripted lift test). Episodes run as cells on
+the benchmark's backends, so the labels do not depend on the worker count.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 
 from reflex_envs.benchmarking.backends import CELL_EPISODES, make_backend
 from reflex_envs.benchmarking.episodes import make_policy
+from reflex_envs.evaluation import Policy, run_episode
 from reflex_envs.training.bc_data import LIFT, Demonstrations, from_episodes
 
 
@@ -49,36 +51,47 @@ class RelabelledEpisode:
     angle_at_lift_deg: float
 
 
+class ShadowedLearner:
+    """A policy that acts as ``learner`` while ``expert`` answers every observation it sees, in
+    order, until the learner's lift request (the step of the request included): the answers are
+    :attr:`labels`. Both are asked with no recurrent state, deterministically."""
+
+    def __init__(self, learner: Policy, expert: Policy):
+        self.learner, self.expert = learner, expert
+        self.labels: list[np.ndarray] = []
+        self.lifting = False
+
+    def reset(self) -> None:
+        for policy in (self.learner, self.expert):
+            if hasattr(policy, "reset"):
+                policy.reset()
+        self.labels, self.lifting = [], False
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, None]:  # fmt: skip
+        if not self.lifting:
+            label, _ = self.expert.predict(observation, None, episode_start, True)
+            self.labels.append(np.asarray(label, dtype=np.float32))
+        action, _ = self.learner.predict(observation, None, episode_start, True)
+        self.lifting = self.lifting or bool(np.asarray(action)[LIFT] > 0.0)
+        return action, None
+
+
 def relabel_episode(job: RelabelJob) -> RelabelledEpisode:
     """Run ``job.learner`` with ``job.expert`` in shadow (see the module docstring)."""
     env = gym.make(job.env, **job.env_kwargs)
-    learner, expert = make_policy(job.learner), make_policy(job.expert)
-    for policy in (learner, expert):
-        if hasattr(policy, "reset"):
-            policy.reset()
+    shadow = ShadowedLearner(make_policy(job.learner), make_policy(job.expert))
     try:
-        obs, info = env.reset(seed=job.seed)
-        seen, labels = [obs], []
-        terminated = truncated = lifting = False
-        start = np.ones(1, dtype=bool)
-        while not (terminated or truncated):
-            labelled = not lifting
-            if labelled:
-                label, _ = expert.predict(obs, None, start, True)
-                labels.append(np.asarray(label, dtype=np.float32))
-            action, _ = learner.predict(obs, None, start, True)
-            start = np.zeros(1, dtype=bool)
-            lifting = lifting or bool(np.asarray(action)[LIFT] > 0.0)
-            obs, _, terminated, truncated, info = env.step(action)
-            if labelled:
-                seen.append(obs)
+        result = run_episode(env, shadow, seed=job.seed, record=True)
     finally:
         env.close()
+    seen = result.observations[: len(shadow.labels) + 1]  # the labelled ones and the next
+    info = result.final_info
     angle = info.get("grasp_angle_at_lift_deg")
     return RelabelledEpisode(
         job.seed,
         {k: np.stack([o[k] for o in seen]) for k in seen[0]},
-        np.stack(labels),
+        np.stack(shadow.labels),
         bool(info.get("is_success", False)),
         math.isfinite(float(info.get("time_to_lift_s", math.nan))),
         math.nan if angle is None else float(angle),
