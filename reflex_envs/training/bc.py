@@ -32,14 +32,26 @@ POLICY_CLASS = "MultiInputActorCriticPolicy"
 
 @dataclass
 class FitReport:
-    """What a fit did: steps, epochs, wall time and the loss per epoch."""
+    """What a fit did: steps, epochs, wall time and the loss per epoch.
+
+    The validation steps are a per-step hold-out: single steps drawn at random from all
+    episodes, so the other steps of their episodes (near-identical neighbours) are trained on.
+    The validation loss is therefore a fit check (it catches a fit that fails or diverges), not
+    a measure of generalisation to unseen episodes; the benchmark on new seeds is that.
+    """
 
     train_steps: int
+    """Steps fitted on."""
     validation_steps: int
+    """Steps held out of the fit, drawn per step (not per episode) from the same episodes."""
     epochs: int
     wall_time_s: float
+    """Wall time of the fit [s]."""
     train_loss: list[float] = field(default_factory=list)
+    """Mean weighted squared error over the training steps, per epoch (during its updates)."""
     validation_loss: list[float] = field(default_factory=list)
+    """The same loss on the held-out steps after each epoch: a per-step hold-out of the training
+    episodes, optimistic for unseen episodes (empty without validation steps)."""
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -75,7 +87,12 @@ def _loss(policy: MultiInputActorCriticPolicy, obs: dict, actions: torch.Tensor,
 
 def fit(policy: MultiInputActorCriticPolicy, demos: Demonstrations,
         normalizer: ObservationNormalizer, config: BCConfig) -> FitReport:  # fmt: skip
-    """Fit ``policy``'s mean action to ``demos`` for ``config.epochs`` epochs (in place)."""
+    """Fit ``policy``'s mean action to ``demos`` for ``config.epochs`` epochs (in place).
+
+    ``config.validation_fraction`` of the steps, drawn at random step by step (so steps of one
+    episode fall on both sides), are held out to report the validation loss: a fit check, not a
+    held-out-episode measure of generalisation (:class:`FitReport`).
+    """
     rng = np.random.default_rng(config.seed)
     order = rng.permutation(len(demos))
     n_val = int(round(config.validation_fraction * len(demos)))

@@ -16,5 +16,6 @@ class BCConfig:
     lift_weight: float = 20.0
     """Loss weight of the lift entry on steps whose expert action requests the lift."""
     validation_fraction: float = 0.1
-    """Share of the steps held out to report the validation loss (0: none)."""
+    """Share of the steps held out to report the validation loss (0: none), drawn step by step
+    across all episodes: a fit check, not a held-out-episode measure of generalisation."""
     seed: int = 0
