@@ -48,6 +48,24 @@ def antipodal_cfgd() -> AntipodalPolicy:
     return AntipodalPolicy("cfgd")
 
 
+def antipodal_cfgd_spread() -> AntipodalPolicy:
+    """CFGD plus the contacts' spread energy on ReflexEnvs/Antipodal-v0 (m >= 3 contacts;
+    :func:`~policies.reflex.fields.spread_cfgd_velocity`)."""
+    return AntipodalPolicy("cfgd_spread")
+
+
+def antipodal_cfgd_nullspread() -> AntipodalPolicy:
+    """CFGD with the spread in the null space of grad f on ReflexEnvs/Antipodal-v0
+    (:func:`~policies.reflex.fields.null_space_spread_cfgd_velocity`)."""
+    return AntipodalPolicy("cfgd_nullspread")
+
+
+def antipodal_cfgd_barrier() -> AntipodalPolicy:
+    """CFGD with the separation barrier on ReflexEnvs/Antipodal-v0
+    (:func:`~policies.reflex.fields.barrier_cfgd_velocity`)."""
+    return AntipodalPolicy("cfgd_barrier")
+
+
 def ppo_antipodal() -> learned.LearnedPolicy:
     """The shipped PPO model of ReflexEnvs/Antipodal-v0."""
     return learned.load("ppo_antipodal")

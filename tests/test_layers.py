@@ -16,7 +16,8 @@ from reflex_envs.benchmarking import PolicySpecError, policy_specs, resolve_poli
 from reflex_envs.benchmarking.policy_specs import ENTRY_POINT_GROUP, named_policies
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = ["vanilla", "pgd", "cfgd", "close25", "close10", "antipodal_pgd", "antipodal_cfgd"]
+SHIPPED = ["vanilla", "pgd", "cfgd", "close25", "close10", "antipodal_pgd", "antipodal_cfgd",
+           "antipodal_cfgd_spread", "antipodal_cfgd_nullspread", "antipodal_cfgd_barrier"]
 
 PLUGIN = '''
 import numpy as np

@@ -1,5 +1,4 @@
-"""Named variants of the reflex controller for comparisons (``module:attr`` benchmark specs),
-and the m-contact variants of CFGD on ReflexEnvs/Antipodal-v0 (``antipodal_*``).
+"""Named variants of the reflex controller for comparisons (``module:attr`` benchmark specs).
 
     python scripts/benchmark.py --policies cfgd,policies.reflex.variants:cfgd_sliding
 
@@ -12,7 +11,6 @@ from __future__ import annotations
 
 import math
 
-from policies.reflex.antipodal_policy import AntipodalPolicy
 from policies.reflex.params import ReflexParams
 from policies.reflex.policy import ReflexPolicy
 
@@ -73,21 +71,3 @@ def cfgd_barrier() -> ReflexPolicy:
     """CFGD with the separation-barrier field on three or more fingertips
     (``m_contact_field="barrier"``); CFGD itself on two fingers."""
     return ReflexPolicy("cfgd", m_contact_field="barrier")
-
-
-def antipodal_cfgd_spread() -> AntipodalPolicy:
-    """ReflexEnvs/Antipodal-v0's CFGD plus the contacts' spread energy
-    (:func:`~policies.reflex.fields.spread_cfgd_velocity`)."""
-    return AntipodalPolicy("cfgd_spread")
-
-
-def antipodal_cfgd_nullspread() -> AntipodalPolicy:
-    """ReflexEnvs/Antipodal-v0's CFGD with the spread in the null space of grad f
-    (:func:`~policies.reflex.fields.null_space_spread_cfgd_velocity`)."""
-    return AntipodalPolicy("cfgd_nullspread")
-
-
-def antipodal_cfgd_barrier() -> AntipodalPolicy:
-    """ReflexEnvs/Antipodal-v0's CFGD with the separation barrier
-    (:func:`~policies.reflex.fields.barrier_cfgd_velocity`)."""
-    return AntipodalPolicy("cfgd_barrier")

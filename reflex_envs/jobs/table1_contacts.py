@@ -29,16 +29,10 @@ CHUNK = 10
 """Seeds per job (progress shows per chunk)."""
 
 
-VARIANT_SPECS = "policies.reflex.variants:antipodal_{}"
-"""The policy spec of a variant (``module:attr``; this layer imports nothing of the policies
-package)."""
-
-
 def contact_policy(method: str) -> Policy:
-    """The Antipodal-v0 policy running ``method``, resolved as a benchmark spec: the registered
-    ``antipodal_pgd`` or ``antipodal_cfgd``, or a variant's :data:`VARIANT_SPECS`."""
-    spec = f"antipodal_{method}" if method in ("pgd", "cfgd") else VARIANT_SPECS.format(method)
-    return resolve_policy(spec)
+    """The Antipodal-v0 policy running ``method``: the registered ``antipodal_<method>``
+    (``antipodal_pgd``, ``antipodal_cfgd`` or a variant's, e.g. ``antipodal_cfgd_barrier``)."""
+    return resolve_policy(f"antipodal_{method}")
 
 
 def run_contact_trial(
