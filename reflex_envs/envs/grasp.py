@@ -25,7 +25,7 @@ from reflex_envs.envs.grasp_interface import (
     in_contact,
     measured_mean_angle,
 )
-from reflex_envs.envs.grasp_observation import contacts_in_world, grasp_observation
+from reflex_envs.envs.grasp_observation import contact_rows_in_world, grasp_observation
 from reflex_envs.envs.lift_outcome import LiftRun
 from reflex_envs.envs.lift_test import lift_phases
 from reflex_envs.envs.pregrasp import EpisodeSetup, sample_setup
@@ -38,7 +38,8 @@ from reflex_envs.envs.validation import (
     check_sizes,
     validate_action,
 )
-from reflex_envs.geometry import grasp_angles
+from reflex_envs.geometry import grasp_angle_rows
+from reflex_envs.geometry.vec3 import total
 from reflex_envs.rendering import check_rendering
 from reflex_envs.sensors import (
     TactileNoise,
@@ -457,8 +458,12 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         the reading); NaN unless every fingertip touches."""
         if not all(true_contact.tolist()):
             return float("nan")
-        points, normals = contacts_in_world(self.data, self.robot, ideal.point)
-        return float(grasp_angles(points, normals).mean())
+        ids = self.robot.fingertip_site_ids
+        points, normals = contact_rows_in_world(
+            self.data.site_xmat[ids], self.data.site_xpos[ids], ideal.point
+        )  # contacts_in_world's rows
+        phi = grasp_angle_rows(points, normals).tolist()
+        return total(phi) / len(phi)  # np.mean's operations: numpy's sum, one division
 
     def _info(self, true_contact: np.ndarray) -> dict[str, Any]:
         """The step's info; ``true_contact``: per fingertip, truly touching (bool (m,))."""

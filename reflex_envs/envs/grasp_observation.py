@@ -27,22 +27,30 @@ def contacts_in_world(
     contact) give zero points and normals.
     """
     ids = robot.fingertip_site_ids
-    m = len(ids)
     if not point_local.any():  # no contact: what the general path gives, without its work
-        return np.zeros((m, 3)), np.zeros((m, 3))
-    rot = data.site_xmat[ids].reshape(m, 3, 3)
+        return np.zeros((len(ids), 3)), np.zeros((len(ids), 3))
+    points, normals = contact_rows_in_world(data.site_xmat[ids], data.site_xpos[ids], point_local)
+    return np.array(points), np.array(normals)
+
+
+def contact_rows_in_world(
+    site_xmat: np.ndarray, site_xpos: np.ndarray, point_local: np.ndarray
+) -> tuple[list[list[float]], list[list[float]]]:
+    """:func:`contacts_in_world` as m rows of 3 plain floats each, from the fingertip sites'
+    rotation matrices (m, 9) and centres (m, 3) [m] (``data.site_xmat`` / ``site_xpos`` rows)."""
+    rot = site_xmat.reshape(len(site_xmat), 3, 3)
     offset = np.einsum("kij,kj->ki", rot, point_local).tolist()  # einsum: its summation order
     # Plain floats: np.linalg.norm's sequential sum and numpy's elementwise IEEE arithmetic.
     points, normals = [], []
-    for (x, y, z), centre in zip(offset, data.site_xpos[ids].tolist(), strict=True):
+    for (x, y, z), (cx, cy, cz) in zip(offset, site_xpos.tolist(), strict=True):
         length = math.sqrt((x * x + y * y) + z * z)
         if length > 0.0:
-            points.append([centre[0] + x, centre[1] + y, centre[2] + z])
+            points.append([cx + x, cy + y, cz + z])
             normals.append([x / length, y / length, z / length])
         else:
             points.append([0.0, 0.0, 0.0])
             normals.append([0.0, 0.0, 0.0])
-    return np.array(points), np.array(normals)
+    return points, normals
 
 
 def _layout(n_joints: int, m: int) -> tuple[tuple[str, int, int, tuple[int, ...]], ...]:
@@ -106,19 +114,20 @@ def grasp_observation(
     flat = np.empty(buffer.size)
     flat[at["qpos"]] = data.qpos[robot.qpos_adr]
     flat[at["qvel"]] = data.qvel[robot.dof_adr]
-    flat[at["fingertip_pos"]] = data.site_xpos[ids].ravel()
-    site_xmat = data.site_xmat
-    for quat, site in zip(buffer.quat, ids.tolist(), strict=True):
-        mujoco.mju_mat2Quat(flat[quat], site_xmat[site])
+    site_xpos, site_xmat = data.site_xpos[ids], data.site_xmat[ids]
+    flat[at["fingertip_pos"]] = site_xpos.ravel()
+    for quat, mat in zip(buffer.quat, site_xmat, strict=True):
+        mujoco.mju_mat2Quat(flat[quat], mat)
     flat[at["tactile_prob"]] = reading.prob
-    flat[at["tactile_point"]] = reading.point.ravel()
+    point = reading.point
+    flat[at["tactile_point"]] = point.ravel()
     # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
     force = flat[at["tactile_force"]]
     np.minimum(np.maximum(reading.force.ravel(), -FORCE_RANGE), FORCE_RANGE, out=force)
-    if reading.point.any():  # contacts_in_world gives zeros without a contact point
-        points, normals = contacts_in_world(data, robot, reading.point)
-        flat[at["contact_point"]] = points.ravel()
-        flat[at["contact_normal"]] = normals.ravel()
+    if point.any():  # contacts_in_world gives zeros without a contact point
+        points, normals = contact_rows_in_world(site_xmat, site_xpos, point)
+        flat[at["contact_point"]] = [x for row in points for x in row]
+        flat[at["contact_normal"]] = [x for row in normals for x in row]
     else:
         flat[at["contact_point"].start : at["contact_normal"].stop] = 0.0
     flat32 = flat.astype(np.float32)

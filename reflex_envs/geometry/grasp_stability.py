@@ -50,8 +50,13 @@ def grasp_angles(points: Array, normals: Array) -> Array:
             not be unit length.
     """
     points, normals = contact_arrays(points, normals)
+    return grasp_angle_rows(points.tolist(), normals.tolist())
+
+
+def grasp_angle_rows(points: list, normals: list) -> Array:
+    """:func:`grasp_angles` of m >= 2 rows of 3 plain floats each (unchecked): its values."""
     sines, cosines, defined = [], [], []
-    for (bx, by, bz), (nx, ny, nz) in zip(_levers(points.tolist()), normals.tolist(), strict=True):
+    for (bx, by, bz), (nx, ny, nz) in zip(_levers(points), normals, strict=True):
         cx, cy, cz = ny * bz - nz * by, nz * bx - nx * bz, nx * by - ny * bx  # n x b
         sines.append(math.sqrt(0.0 + cx * cx + cy * cy + cz * cz))
         cosines.append(0.0 + nx * bx + ny * by + nz * bz)

@@ -44,10 +44,10 @@ def ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info: Fingertips) 
     reading = TactileReading.no_contact(n)
     if not touching:  # no contact involves a fingertip
         return reading
-    frames = contacts.frame
-    positions = contacts.pos
-    force_world = np.zeros((n, 3))
-    direction_world = np.zeros((n, 3))
+    frames, positions, geom_xpos = contacts.frame, contacts.pos, data.geom_xpos
+    # Per fingertip, plain-float sums (numpy's elementwise IEEE arithmetic, in the same order).
+    force_world = [[0.0, 0.0, 0.0] for _ in range(n)]
+    direction_world = [[0.0, 0.0, 0.0] for _ in range(n)]
     normal_total = [0.0] * n
     wrench = np.zeros(6)
     for i in touching:
@@ -57,25 +57,38 @@ def ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info: Fingertips) 
         if normal <= 0.0:
             continue
         # Contact frame rows: normal (geom1 -> geom2), two tangents; the force acts on geom2.
-        force_on_geom2 = wrench[:3] @ frames[i].reshape(3, 3)
+        fx, fy, fz = (wrench[:3] @ frames[i].reshape(3, 3)).tolist()
         for tip, geom_id in enumerate(tip_geoms):
+            force = force_world[tip]
             if geom_id == geom2:
-                force_world[tip] += force_on_geom2
+                force[0] += fx
+                force[1] += fy
+                force[2] += fz
             elif geom_id == geom1:
-                force_world[tip] -= force_on_geom2
+                force[0] -= fx
+                force[1] -= fy
+                force[2] -= fz
             else:
                 continue
-            offset = positions[i] - data.geom_xpos[geom_id]
+            offset = positions[i] - geom_xpos[geom_id]
             dist = math.sqrt(offset @ offset)
             if dist > 0.0:
-                direction_world[tip] += (normal / dist) * offset
+                weight = normal / dist
+                ox, oy, oz = offset.tolist()
+                direction = direction_world[tip]
+                direction[0] += weight * ox
+                direction[1] += weight * oy
+                direction[2] += weight * oz
             normal_total[tip] += normal
-    for tip in range(n):
-        length = math.sqrt(direction_world[tip] @ direction_world[tip])
-        if normal_total[tip] <= 0.0 or length == 0.0:
+    for tip, site in enumerate(info.fingertip_site_ids.tolist()):
+        if normal_total[tip] <= 0.0:
             continue
-        rot = data.site_xmat[info.fingertip_site_ids[tip]].reshape(3, 3)
-        reading.point[tip] = (info.fingertip_radius / length) * direction_world[tip] @ rot
-        reading.force[tip] = force_world[tip] @ rot
+        direction = np.array(direction_world[tip])
+        length = math.sqrt(direction @ direction)
+        if length == 0.0:
+            continue
+        rot = data.site_xmat[site].reshape(3, 3)
+        reading.point[tip] = ((info.fingertip_radius / length) * direction) @ rot
+        reading.force[tip] = np.array(force_world[tip]) @ rot
         reading.prob[tip] = 1.0
     return reading

@@ -47,37 +47,37 @@ class _LocationNoiseStage:
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         # One draw of 4 x m normals is the stream of standard_normal((m, 3)), normal(0, std, m);
         # loc + scale * z is how Generator.normal maps each one.
-        n = reading.n_fingertips
+        point = reading.point
+        n = len(point)
         z = self._rng.standard_normal(4 * n)
-        if not any(reading.point.ravel().tolist()):  # no contact point: nothing to move
+        rows = point.tolist()
+        if not any(map(any, rows)):  # no contact point: nothing to move
             return reading
-        gauss = z[: 3 * n].reshape(n, 3)
         angle = 0.0 + self._std_rad * z[3 * n :]
         cos, sin = np.cos(angle).tolist(), np.sin(angle).tolist()
         # Plain floats between the reductions (elementwise IEEE arithmetic: numpy's values);
         # the dot products stay np.einsum calls for their summation order.
-        point = reading.point
         radius = [math.sqrt(x) for x in np.einsum("ij,ij->i", point, point).tolist()]
-        u = [  # zero rows stay zero
-            [c / (r if r > 0.0 else 1.0) for c in row]
-            for row, r in zip(point.tolist(), radius, strict=True)
-        ]
+        u = []
+        for (x, y, w), r in zip(rows, radius, strict=True):
+            d = r if r > 0.0 else 1.0  # zero rows stay zero
+            u.append((x / d, y / d, w / d))
         # An isotropic vector projected on the tangent plane gives a uniform tangent direction.
+        gauss = z[: 3 * n].reshape(n, 3)
         along = np.einsum("ij,ij->i", gauss, np.array(u)).tolist()
         tangent = [
-            [g - a * c for g, c in zip(g_row, u_row, strict=True)]
-            for g_row, a, u_row in zip(gauss.tolist(), along, u, strict=True)
+            (gx - a * ux, gy - a * uy, gz - a * uz)
+            for (gx, gy, gz), a, (ux, uy, uz) in zip(gauss.tolist(), along, u, strict=True)
         ]
         t_array = np.array(tangent)
-        tangent_norm = [math.sqrt(x) for x in np.einsum("ij,ij->i", t_array, t_array).tolist()]
-        rotated = np.array(
-            [
-                [(r * c) * uc + _divide(r * s, n) * tc for uc, tc in zip(u_row, t_row, strict=True)]
-                for r, c, s, n, u_row, t_row in zip(radius, cos, sin, tangent_norm, u, tangent,
-                                                    strict=True)  # fmt: skip
-            ]
-        )
-        return TactileReading(reading.prob, rotated, reading.force)
+        tangent_norm2 = np.einsum("ij,ij->i", t_array, t_array).tolist()
+        rotated = []
+        for r, c, s, t2, (ux, uy, uz), (tx, ty, tz) in zip(
+            radius, cos, sin, tangent_norm2, u, tangent, strict=True
+        ):
+            a, b = r * c, _divide(r * s, math.sqrt(t2))  # the rotated point along u and t
+            rotated.append((a * ux + b * tx, a * uy + b * ty, a * uz + b * tz))
+        return TactileReading(reading.prob, np.array(rotated), reading.force)
 
 
 @dataclass(frozen=True)
