@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from reflex_envs.geometry.vec3 import sum_rows
 from reflex_envs.sim.robot import Opposition
 
 PINCH: Opposition = ((0,), (1,))
@@ -41,12 +42,28 @@ def grasp_axis(fingertip_pos: np.ndarray, opposition: Opposition = PINCH) -> np.
 def across(fingertip_pos: np.ndarray, opposition: Opposition = PINCH) -> np.ndarray:
     """Per fingertip, the other side's centre minus its own side's [m], shape (m, 3): the
     direction in which it squeezes (for two fingers, each fingertip toward the other)."""
-    a = side_centre(fingertip_pos, opposition[0])
-    b = side_centre(fingertip_pos, opposition[1])
-    out = np.empty((len(fingertip_pos), 3))
-    out[list(opposition[0])] = b - a
-    out[list(opposition[1])] = a - b
+    return np.array(across_rows(np.asarray(fingertip_pos, dtype=float).tolist(), opposition))
+
+
+def across_rows(
+    fingertip_pos: list[list[float]], opposition: Opposition = PINCH
+) -> list[list[float]]:
+    """:func:`across` of m rows of 3 plain floats, as rows: the same values (each side's centre
+    as :func:`side_centre` computes it; vec3.sum_rows is numpy's column sum)."""
+    a, b = (_side_centre_row(fingertip_pos, side) for side in opposition)
+    out: list[list[float]] = [[]] * len(fingertip_pos)
+    for side, (here, there) in zip(opposition, ((a, b), (b, a)), strict=True):
+        for i in side:
+            out[i] = [there[0] - here[0], there[1] - here[1], there[2] - here[2]]
     return out
+
+
+def _side_centre_row(fingertip_pos: list[list[float]], side: tuple[int, ...]) -> list[float]:
+    """:func:`side_centre` of plain-float rows (the row itself for one fingertip)."""
+    if len(side) == 1:
+        return fingertip_pos[side[0]]
+    n = len(side)
+    return [x / n for x in sum_rows([fingertip_pos[i] for i in side])]
 
 
 def distance_to_fingertips(point: np.ndarray, fingertip_pos: np.ndarray) -> float:

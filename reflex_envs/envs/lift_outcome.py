@@ -89,10 +89,10 @@ class LiftRun:
         centres (m, 3) [m] and the object's resting height [m]."""
         held = self.held(object_pos, tips, rest_z)
         phase, nxt = self._phase, self.test.phase()
-        rel = object_pos - centroid(tips)
         if phase == "raise" and nxt == "hold":
-            self._hold_start = rel
+            self._hold_start = object_pos - centroid(tips)
         elif phase == "hold" and nxt != "hold":
+            rel = object_pos - centroid(tips)
             self.metrics["hold_slip_mm"] = 1e3 * float(np.linalg.norm(rel - self._hold_start))
             self.lift_success = held
             if not held:

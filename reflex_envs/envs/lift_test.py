@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_right
 from itertools import accumulate
 
 import numpy as np
 
 from reflex_envs.envs.disturbance import ShakeScript, check_disturbance
-from reflex_envs.envs.grasp_axis import PINCH, Opposition, across
+from reflex_envs.envs.grasp_axis import PINCH, Opposition, across_rows
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.sim.robot import side_shares
 
@@ -118,17 +119,30 @@ class LiftTest:
         c = self.config
         phase, k = self.phase(), self.phase_step()
         m = len(fingertip_pos)
-        inward = across(fingertip_pos, self.opposition)
-        # np.linalg.norm(inward, axis=1, keepdims=True): its operations, without its dispatch
-        inward /= np.sqrt(np.add.reduce(inward * inward, axis=1, keepdims=True))
-        error = self._grip_target - np.asarray(normal_force, dtype=float)
-        speed = np.minimum(np.maximum(c.lift_grip_gain * error, -c.squeeze_speed), c.squeeze_speed)
-        linear = speed[:, None] * inward
+        top, gain = c.squeeze_speed, c.lift_grip_gain
+        rise = c.raise_height / c.raise_time if phase == "raise" else 0.0
+        # Plain floats: numpy's elementwise IEEE arithmetic, each row's squared norm summed in
+        # order from +0.0 (as np.add.reduce sums a row of 3), the speed clipped as
+        # np.minimum/np.maximum clip (NaN kept, the bound on a tie).
+        rows = []
+        for (x, y, z), target, force in zip(
+            across_rows(np.asarray(fingertip_pos, dtype=float).tolist(), self.opposition),
+            self._grip_target.tolist(),
+            normal_force,
+            strict=True,
+        ):
+            norm = math.sqrt(0.0 + x * x + y * y + z * z)
+            speed = gain * (target - float(force))
+            speed = speed if speed > -top or speed != speed else -top
+            speed = speed if speed < top or speed != speed else top
+            row = [speed * (x / norm), speed * (y / norm), speed * (z / norm)]
+            if phase == "raise":
+                row[2] += rise
+            rows.append(row)
+        linear = np.array(rows)
         angular = np.zeros((m, 3))
         weights = (0.0,) * m
-        if phase == "raise":
-            linear[:, 2] += c.raise_height / c.raise_time
-        elif phase == "shake":
+        if phase == "shake":
             hand, angular = self._shake.twist(k, fingertip_pos)
             linear += hand
             weights = (1.0,) * m
