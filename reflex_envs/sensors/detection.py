@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reflex_envs.checks import check_non_negative, check_positive, check_probability
-from reflex_envs.sensors.reading import FORCE_RANGE, TactileReading
+from reflex_envs.sensors.reading import FORCE_RANGE, TactileReading, normal_force_rows
 from reflex_envs.sensors.sensing_area import PHI_RANGE_RAD, THETA_RANGE_RAD, point_from_angles
 from reflex_envs.sensors.stage import Stage
 
@@ -56,9 +56,11 @@ class _MinForceStage:
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         newtons = self._newtons
-        if newtons > 0.0 and not any(reading.point.ravel().tolist()):  # every normal force 0
+        point = reading.point.tolist()
+        if newtons > 0.0 and not any(map(any, point)):  # every normal force 0
             return TactileReading(reading.prob * 0.0, reading.point * 0.0, reading.force * 0.0)
-        return _without_rows(reading, [f < newtons for f in reading.normal_forces()])
+        forces = normal_force_rows(reading.force.tolist(), point)
+        return _without_rows(reading, [f < newtons for f in forces])
 
 
 @dataclass(frozen=True)
@@ -96,7 +98,8 @@ class _ContactProbabilityStage:
 
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         spec = self._spec
-        has_contact = reading.contact_rows()
+        point = reading.point.tolist()
+        has_contact = [any(row) for row in point]  # TactileReading.contact_rows
         n = len(has_contact)
         if not any(has_contact):  # prob 0 everywhere; the same draws
             if spec.logit_std > 0.0:
@@ -104,11 +107,11 @@ class _ContactProbabilityStage:
             return TactileReading(np.zeros(n), reading.point, reading.force)
         # Plain floats for the elementwise arithmetic (IEEE: the values numpy gives).
         f50, width = spec.force_50_newton, spec.width_newton
-        logit = [(f - f50) / width for f in reading.normal_forces()]
+        logit = [(f - f50) / width for f in normal_force_rows(reading.force.tolist(), point)]
         if spec.logit_std > 0.0:
             noise = self._rng.normal(0.0, spec.logit_std, n).tolist()
             logit = [a + b for a, b in zip(logit, noise, strict=True)]
-        tanh = np.tanh(np.array([0.5 * a for a in logit])).tolist()
+        tanh = np.tanh([0.5 * a for a in logit]).tolist()
         # the logistic function, overflow-free; 0 without a contact point
         prob = [0.5 * (1.0 + h) * c for h, c in zip(tanh, has_contact, strict=True)]
         return TactileReading(np.array(prob), reading.point, reading.force)

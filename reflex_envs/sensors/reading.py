@@ -69,15 +69,19 @@ class TactileReading:
 
     def normal_forces(self) -> list[float]:
         """:attr:`normal_force` as plain floats [N]."""
-        # Plain floats: for two 3-vectors this is several times faster than numpy calls.
-        values = []
-        for (fx, fy, fz), (px, py, pz) in zip(
-            self.force.tolist(), self.point.tolist(), strict=True
-        ):
-            norm = math.sqrt(px * px + py * py + pz * pz)
-            values.append(-(fx * px + fy * py + fz * pz) / norm if norm > 0.0 else 0.0)
-        return values
+        return normal_force_rows(self.force.tolist(), self.point.tolist())
 
     def copy(self) -> TactileReading:
         """A deep copy (new arrays)."""
         return TactileReading(self.prob.copy(), self.point.copy(), self.force.copy())
+
+
+def normal_force_rows(force: list[list[float]], point: list[list[float]]) -> list[float]:
+    """:attr:`TactileReading.normal_force` [N] of the rows of ``force`` and ``point`` (m rows of
+    3 plain floats each, as ``tolist()`` gives them)."""
+    # Plain floats: for two 3-vectors this is several times faster than numpy calls.
+    values = []
+    for (fx, fy, fz), (px, py, pz) in zip(force, point, strict=True):
+        norm = math.sqrt(px * px + py * py + pz * pz)
+        values.append(-(fx * px + fy * py + fz * pz) / norm if norm > 0.0 else 0.0)
+    return values
