@@ -53,7 +53,9 @@ class _LocationNoiseStage:
         rows = point.tolist()
         if not any(map(any, rows)):  # no contact point: nothing to move
             return reading
-        angle = 0.0 + self._std_rad * z[3 * n :]
+        normals = z.tolist()
+        std = self._std_rad
+        angle = np.array([0.0 + std * x for x in normals[3 * n :]])
         cos, sin = np.cos(angle).tolist(), np.sin(angle).tolist()
         # Plain floats between the reductions (elementwise IEEE arithmetic: numpy's values);
         # the dot products stay np.einsum calls for their summation order.
@@ -63,11 +65,10 @@ class _LocationNoiseStage:
             d = r if r > 0.0 else 1.0  # zero rows stay zero
             u.append((x / d, y / d, w / d))
         # An isotropic vector projected on the tangent plane gives a uniform tangent direction.
-        gauss = z[: 3 * n].reshape(n, 3)
-        along = np.einsum("ij,ij->i", gauss, np.array(u)).tolist()
+        along = np.einsum("ij,ij->i", z[: 3 * n].reshape(n, 3), np.array(u)).tolist()
         tangent = [
-            (gx - a * ux, gy - a * uy, gz - a * uz)
-            for (gx, gy, gz), a, (ux, uy, uz) in zip(gauss.tolist(), along, u, strict=True)
+            (normals[3 * k] - a * ux, normals[3 * k + 1] - a * uy, normals[3 * k + 2] - a * uz)
+            for k, (a, (ux, uy, uz)) in enumerate(zip(along, u, strict=True))
         ]
         t_array = np.array(tangent)
         tangent_norm2 = np.einsum("ij,ij->i", t_array, t_array).tolist()
