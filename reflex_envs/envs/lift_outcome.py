@@ -86,16 +86,16 @@ class LiftRun:
         self, object_pos: np.ndarray, object_quat: np.ndarray, tips: np.ndarray, rest_z: float
     ) -> None:
         """Verdicts after the step's physics, from the object's pose (world), the fingertip
-        centres (m, 3) [m] and the object's resting height [m]."""
-        held = self.held(object_pos, tips, rest_z)
+        centres (m, 3) [m] and the object's resting height [m]. :meth:`held` is evaluated only
+        at the steps whose verdict reads it (the end of the hold, the end of the test)."""
         phase, nxt = self._phase, self.test.phase()
         if phase == "raise" and nxt == "hold":
             self._hold_start = object_pos - centroid(tips)
         elif phase == "hold" and nxt != "hold":
             rel = object_pos - centroid(tips)
             self.metrics["hold_slip_mm"] = 1e3 * float(np.linalg.norm(rel - self._hold_start))
-            self.lift_success = held
-            if not held:
+            self.lift_success = self.held(object_pos, tips, rest_z)
+            if not self.lift_success:
                 self.test.step = self.test.total_steps  # nothing left to disturb
         elif phase in RAMPS:
             key = "resisted_force_n" if phase == "pull" else "resisted_torque_nm"
@@ -108,4 +108,4 @@ class LiftRun:
         if self.test.phase() in RAMPS and self.test.phase_step() == 0:
             self.monitor.start(object_pos, object_quat, tips)
         if self.test.done and self.disturbance != "none" and self.lift_success:
-            self.metrics["disturbance_survived"] = held
+            self.metrics["disturbance_survived"] = self.held(object_pos, tips, rest_z)
