@@ -112,8 +112,8 @@ def grasp_observation(
     buffer = _buffer(len(robot.qpos_adr), len(ids))
     at = buffer.slices
     flat = np.empty(buffer.size)
-    flat[at["qpos"]] = data.qpos[robot.qpos_adr]
-    flat[at["qvel"]] = data.qvel[robot.dof_adr]
+    flat[at["qpos"]] = data.qpos[robot.qpos_index]
+    flat[at["qvel"]] = data.qvel[robot.dof_index]
     site_xpos, site_xmat = data.site_xpos[ids], data.site_xmat[ids]
     flat[at["fingertip_pos"]] = site_xpos.ravel()
     for quat, mat in zip(buffer.quat, site_xmat, strict=True):

@@ -10,6 +10,7 @@ every number of the finger still comes from the one file.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from importlib.resources import as_file, files
 from pathlib import Path
 
@@ -250,6 +251,15 @@ def load_robot_spec(arm_hand: ArmHand = TWO_FINGER) -> mujoco.MjSpec:
     return arm_hand.spec()
 
 
+def _as_slice(adr: np.ndarray) -> slice | np.ndarray:
+    """The slice of the addresses ``adr`` where they are consecutive and increasing, else
+    ``adr``: either indexes the same entries in the same order."""
+    values = adr.tolist()
+    if values and values == list(range(values[0], values[0] + len(values))):
+        return slice(values[0], values[0] + len(values))
+    return adr
+
+
 @dataclass(frozen=True)
 class RobotInfo:
     """Indices and limits of an arm-hand inside a compiled model (robot alone or a scene).
@@ -277,6 +287,17 @@ class RobotInfo:
     @property
     def nq(self) -> int:
         return len(self.qpos_adr)
+
+    @cached_property
+    def qpos_index(self) -> slice | np.ndarray:
+        """``qpos_adr`` as an index of ``data.qpos``: a slice where the addresses are consecutive
+        (numpy's basic indexing, a view: copy it to keep the values), else the array itself."""
+        return _as_slice(self.qpos_adr)
+
+    @cached_property
+    def dof_index(self) -> slice | np.ndarray:
+        """``dof_adr`` as an index of ``data.qvel`` (as :attr:`qpos_index`)."""
+        return _as_slice(self.dof_adr)
 
     @property
     def joints(self) -> tuple[str, ...]:
