@@ -111,15 +111,14 @@ def ref_ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info) -> Tacti
     touching = [i for i, (g1, g2) in enumerate(pairs) if g1 in tip_geoms or g2 in tip_geoms]
     frames, positions = contacts.frame, contacts.pos
     force_world, direction_world = np.zeros((n, 3)), np.zeros((n, 3))
-    normal_total = [0.0] * n
-    wrench = np.zeros(6)
-    for i in touching:
-        geom1, geom2 = pairs[i]
-        mujoco.mj_contactForce(model, data, i, wrench)
+    normal_total, wrench = [0.0] * n, np.zeros(6)
+    for c in touching:
+        geom1, geom2 = pairs[c]
+        mujoco.mj_contactForce(model, data, c, wrench)
         normal = float(wrench[0])
-        if normal <= 0.0:
+        if not normal > 0.0:
             continue
-        force_on_geom2 = wrench[:3] @ frames[i].reshape(3, 3)
+        force_on_geom2 = wrench[:3] @ frames[c].reshape(3, 3)
         for tip, geom_id in enumerate(tip_geoms):
             if geom_id == geom2:
                 force_world[tip] += force_on_geom2
@@ -127,7 +126,7 @@ def ref_ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info) -> Tacti
                 force_world[tip] -= force_on_geom2
             else:
                 continue
-            offset = positions[i] - data.geom_xpos[geom_id]
+            offset = positions[c] - data.geom_xpos[geom_id]
             dist = math.sqrt(offset @ offset)
             if dist > 0.0:
                 direction_world[tip] += (normal / dist) * offset
@@ -164,13 +163,11 @@ def ref_contacts_in_world(data, robot, point_local):
 
 def ref_grasp_observation(data, robot, reading) -> dict[str, np.ndarray]:
     ids = robot.fingertip_site_ids
-    buffer = _buffer(len(robot.qpos_adr), len(ids))
-    at = buffer.slices
-    flat = np.empty(buffer.size)
-    flat[at["qpos"]] = data.qpos[robot.qpos_adr]
-    flat[at["qvel"]] = data.qvel[robot.dof_adr]
+    layout = _buffer(len(robot.qpos_adr), len(ids))
+    at, flat = layout.slices, np.empty(layout.size)
+    flat[at["qpos"]], flat[at["qvel"]] = data.qpos[robot.qpos_adr], data.qvel[robot.dof_adr]
     flat[at["fingertip_pos"]] = data.site_xpos[ids].ravel()
-    for quat, site in zip(buffer.quat, ids.tolist(), strict=True):
+    for quat, site in zip(layout.quat, ids.tolist(), strict=True):
         mujoco.mju_mat2Quat(flat[quat], data.site_xmat[site])
     flat[at["tactile_prob"]] = reading.prob
     flat[at["tactile_point"]] = reading.point.ravel()
@@ -182,11 +179,10 @@ def ref_grasp_observation(data, robot, reading) -> dict[str, np.ndarray]:
         flat[at["contact_normal"]] = normals.ravel()
     else:
         flat[at["contact_point"].start : at["contact_normal"].stop] = 0.0
-    flat32 = flat.astype(np.float32)
-    return {
-        key: flat32[span] if shape is None else flat32[span].reshape(shape)
-        for key, span, shape in buffer.views
-    }
+    flat32, views = flat.astype(np.float32), {}
+    for key, span, shape in layout.views:
+        views[key] = flat32[span] if shape is None else flat32[span].reshape(shape)
+    return views
 
 
 def ref_across(fingertip_pos: np.ndarray, opposition) -> np.ndarray:
