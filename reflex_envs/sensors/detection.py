@@ -108,9 +108,10 @@ class _ContactProbabilityStage:
         # Plain floats for the elementwise arithmetic (IEEE: the values numpy gives).
         f50, width = spec.force_50_newton, spec.width_newton
         logit = [(f - f50) / width for f in normal_force_rows(reading.force.tolist(), point)]
-        if spec.logit_std > 0.0:
-            noise = self._rng.normal(0.0, spec.logit_std, n).tolist()
-            logit = [a + b for a, b in zip(logit, noise, strict=True)]
+        if spec.logit_std > 0.0:  # loc + scale * z: how Generator.normal maps each draw
+            std = spec.logit_std
+            z = self._rng.standard_normal(n).tolist()
+            logit = [a + (0.0 + std * b) for a, b in zip(logit, z, strict=True)]
         tanh = np.tanh([0.5 * a for a in logit]).tolist()
         # the logistic function, overflow-free; 0 without a contact point
         prob = [0.5 * (1.0 + h) * c for h, c in zip(tanh, has_contact, strict=True)]
@@ -155,7 +156,7 @@ class _FalsePositiveStage:
         n = reading.n_fingertips
         u = self._rng.random(3 * n)
         rate = self._spec.rate
-        candidate = [x < rate for x in u[:n].tolist()]
+        candidate = [x < rate for x in u.tolist()[:n]]
         if not any(candidate):
             return reading
         ghost = np.array(candidate) & ~reading.has_contact
