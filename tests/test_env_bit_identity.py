@@ -23,6 +23,7 @@ from reflex_envs.envs.grasp_interface import FORCE_RANGE, in_contact
 from reflex_envs.envs.grasp_observation import _buffer, contacts_in_world, grasp_observation
 from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.geometry import grasp_angles
+from reflex_envs.geometry.vec3 import divide
 from reflex_envs.sensors import (
     PRESETS,
     ContactProbability,
@@ -33,7 +34,6 @@ from reflex_envs.sensors import (
     ideal_reading,
     scale_noise,
 )
-from reflex_envs.sensors.measurement_noise import _divide
 from reflex_envs.sim.robot import THREE_FINGER, TWO_FINGER, _as_slice
 
 
@@ -61,7 +61,7 @@ def ref_location_noise(reading: TactileReading, rng: np.random.Generator, std_ra
     tangent_norm = [math.sqrt(x) for x in np.einsum("ij,ij->i", t_array, t_array).tolist()]
     rotated = np.array(
         [
-            [(r * c) * uc + _divide(r * s, n) * tc for uc, tc in zip(u_row, t_row, strict=True)]
+            [(r * c) * uc + divide(r * s, n) * tc for uc, tc in zip(u_row, t_row, strict=True)]
             for r, c, s, n, u_row, t_row in zip(
                 radius, cos, sin, tangent_norm, u, tangent, strict=True
             )  # fmt: skip
@@ -348,7 +348,10 @@ def test_across_and_the_lift_twists_are_the_numpy_ones(
                 tips[rng.random((m, 3)) < 0.1] = -0.0
                 force = rng.uniform(0.0, 10.0, m)
                 force[rng.random(m) < 0.2] = config.lift_grip_force  # error exactly 0
-                force[rng.random(m) < 0.05] = np.nan
+                if rng.random() < 0.05:
+                    tips[:] = tips[0]  # coincident fingertips: no squeeze direction (NaN)
+                else:  # (a NaN times a NaN: which NaN's sign numpy keeps varies by lane)
+                    force[rng.random(m) < 0.05] = np.nan
                 normal_force = force if rng.random() < 0.5 else force.tolist()
                 assert same(across(tips, opposition), ref_across(tips, opposition))
                 with np.errstate(invalid="ignore", divide="ignore"):

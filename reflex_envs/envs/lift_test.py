@@ -11,6 +11,7 @@ import numpy as np
 from reflex_envs.envs.disturbance import ShakeScript, check_disturbance
 from reflex_envs.envs.grasp_axis import PINCH, Opposition, across_rows
 from reflex_envs.envs.grasp_config import GraspTaskConfig
+from reflex_envs.geometry.vec3 import divide
 from reflex_envs.sim.robot import side_shares
 
 
@@ -122,8 +123,9 @@ class LiftTest:
         top, gain = c.squeeze_speed, c.lift_grip_gain
         rise = c.raise_height / c.raise_time if phase == "raise" else 0.0
         # Plain floats: numpy's elementwise IEEE arithmetic, each row's squared norm summed in
-        # order from +0.0 (as np.add.reduce sums a row of 3), the speed clipped as
-        # np.minimum/np.maximum clip (NaN kept, the bound on a tie).
+        # order from +0.0 (as np.add.reduce sums a row of 3), numpy's division (NaN for
+        # coincident fingertips), the speed clipped as np.minimum/np.maximum clip (NaN kept,
+        # the bound on a tie).
         rows = []
         for (x, y, z), target, force in zip(
             across_rows(np.asarray(fingertip_pos, dtype=float).tolist(), self.opposition),
@@ -135,7 +137,7 @@ class LiftTest:
             speed = gain * (target - float(force))
             speed = speed if speed > -top or speed != speed else -top
             speed = speed if speed < top or speed != speed else top
-            row = [speed * (x / norm), speed * (y / norm), speed * (z / norm)]
+            row = [speed * divide(x, norm), speed * divide(y, norm), speed * divide(z, norm)]
             if phase == "raise":
                 row[2] += rise
             rows.append(row)

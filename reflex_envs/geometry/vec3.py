@@ -37,6 +37,12 @@ Vec3 = tuple[float, float, float] | list[float]
 """One 3-vector of Python floats."""
 
 
+def divide(a: float, b: float) -> float:
+    """a / b as numpy divides two float64 values (inf or NaN, with numpy's warning, for b == 0
+    where Python raises ZeroDivisionError)."""
+    return a / b if b != 0.0 else float(np.divide(a, b))
+
+
 def dot3(a: Vec3, b: Vec3) -> float:
     """a . b, as :func:`dot` of one row."""
     return 0.0 + a[0] * b[0] + a[1] * b[1] + a[2] * b[2]

@@ -8,13 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from reflex_envs.checks import check_non_negative
+from reflex_envs.geometry.vec3 import divide
 from reflex_envs.sensors.reading import FORCE_RANGE, TactileReading
 from reflex_envs.sensors.stage import Stage
-
-
-def _divide(a: float, b: float) -> float:
-    """a / b as numpy divides (inf or NaN, with its warning, for b == 0)."""
-    return a / b if b != 0.0 else float(np.divide(a, b))
 
 
 @dataclass(frozen=True)
@@ -76,7 +72,7 @@ class _LocationNoiseStage:
         for r, c, s, t2, (ux, uy, uz), (tx, ty, tz) in zip(
             radius, cos, sin, tangent_norm2, u, tangent, strict=True
         ):
-            a, b = r * c, _divide(r * s, math.sqrt(t2))  # the rotated point along u and t
+            a, b = r * c, divide(r * s, math.sqrt(t2))  # the rotated point along u and t
             rotated.append((a * ux + b * tx, a * uy + b * ty, a * uz + b * tz))
         return TactileReading(reading.prob, np.array(rotated), reading.force)
 
