@@ -124,7 +124,7 @@ def grasp_observation(
     # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
     force = flat[at["tactile_force"]]
     np.minimum(np.maximum(reading.force.ravel(), -FORCE_RANGE), FORCE_RANGE, out=force)
-    if point.any():  # contacts_in_world gives zeros without a contact point
+    if any(map(any, point.tolist())):  # point.any(); contacts_in_world gives zeros without one
         points, normals = contact_rows_in_world(site_xmat, site_xpos, point)
         flat[at["contact_point"]] = [x for row in points for x in row]
         flat[at["contact_normal"]] = [x for row in normals for x in row]
