@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import os
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 from reflex_envs.extras import MissingExtraError, require_extra
@@ -78,18 +79,28 @@ SEED_RANGES = "FIRST-LAST,..."
 """The metavar of a ``--seeds`` option parsed by :func:`seed_ranges`."""
 
 
-def seed_ranges(text: str) -> frozenset[int]:
+@dataclass(frozen=True)
+class SeedRanges:
+    """Seeds as inclusive ``(first, last)`` ranges; membership is tested without listing them."""
+
+    ranges: tuple[tuple[int, int], ...]
+
+    def __contains__(self, seed: int) -> bool:
+        return any(first <= seed <= last for first, last in self.ranges)
+
+
+def seed_ranges(text: str) -> SeedRanges:
     """The seeds of ``FIRST-LAST[,FIRST-LAST...]``, each range inclusive (``SEED`` alone is one
     seed; ``FIRST:LAST`` reads as ``FIRST-LAST``): an argparse ``type`` whose error names the
     part that is no range."""
-    seeds: set[int] = set()
+    ranges = []
     for part in text.split(","):
-        first, _, last = part.strip().replace(":", "-").partition("-")
-        last = last or first
+        first, dash, last = part.strip().replace(":", "-").partition("-")
+        last = last if dash else first
         if not (first.isdigit() and last.isdigit()) or int(first) > int(last):
             raise argparse.ArgumentTypeError(
                 f"{part!r} is no seed range: give {SEED_RANGES} (non-negative integers, "
                 f"FIRST <= LAST), got {text!r}"
             )
-        seeds.update(range(int(first), int(last) + 1))
-    return frozenset(seeds)
+        ranges.append((int(first), int(last)))
+    return SeedRanges(tuple(ranges))

@@ -21,7 +21,7 @@ exact 95 % intervals, the angle at lift and how the episodes ended:
 from __future__ import annotations
 
 import argparse
-from collections.abc import Set
+from collections.abc import Container
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -68,7 +68,7 @@ class Row:
         return sum(bool(e["lifted"]) and e["angle_at_lift_deg"] is None for e in self.episodes)
 
 
-def rows(paths: list[Path], policies: list[str], seeds: Set[int] | None) -> list[Row]:
+def rows(paths: list[Path], policies: list[str], seeds: Container[int] | None) -> list[Row]:
     """Per env id (in first-seen order) and policy (in ``policies`` order)."""
     found: dict[tuple[str, str], dict[int, dict]] = {}
     for e in json_episodes(paths, seeds):

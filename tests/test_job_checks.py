@@ -242,7 +242,9 @@ def test_rendering_with_egl_and_a_late_mujoco_gl(tmp_path: Path) -> None:
 
 
 def test_seed_ranges_read_inclusive_ranges_and_name_a_bad_part() -> None:
-    assert seed_ranges("3-5,10,20:21") == {3, 4, 5, 10, 20, 21}
-    for bad in ("5-3", "a-b", "1-2,", "-1-3", "1.5"):
+    seeds = seed_ranges("3-5,10,20:21")
+    assert [s for s in range(30) if s in seeds] == [3, 4, 5, 10, 20, 21]
+    assert 3_999_999_999 in seed_ranges("0-4000000000")
+    for bad in ("5-3", "a-b", "1-2,", "-1-3", "1.5", "5-", "5:"):
         with pytest.raises(argparse.ArgumentTypeError, match="is no seed range"):
             seed_ranges(bad)
