@@ -3,7 +3,10 @@ observation, true angle, lift-test twists) against the numpy code they replaced,
 (signed zeros included), on recorded grasp states and on random and degenerate input.
 
 The reference functions below are the earlier implementations, kept here verbatim (their
-arithmetic is the specification): every episode must stay identical to the bit.
+arithmetic is the specification), the methods and helpers they called copied beside them as they
+were (``ref_divide``, ``ref_contact_rows``, ``ref_normal_forces``, ``ref_without_rows``); the true
+angle is checked against the numpy grasp-angle reference of tests/test_reflex_bit_identity.py.
+Every episode must stay identical to the bit.
 """
 
 from __future__ import annotations
@@ -17,13 +20,11 @@ import pytest
 
 import reflex_envs  # noqa: F401
 from policies import ReflexPolicy
-from reflex_envs.envs.grasp_axis import across, side_centre
+from reflex_envs.envs.grasp_axis import across_rows, side_centre
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.grasp_interface import FORCE_RANGE, in_contact
-from reflex_envs.envs.grasp_observation import _buffer, contacts_in_world, grasp_observation
+from reflex_envs.envs.grasp_observation import _buffer, contact_rows_in_world, grasp_observation
 from reflex_envs.envs.lift_test import LiftTest
-from reflex_envs.geometry import grasp_angles
-from reflex_envs.geometry.vec3 import divide
 from reflex_envs.sensors import (
     PRESETS,
     ContactProbability,
@@ -34,21 +35,42 @@ from reflex_envs.sensors import (
     ideal_reading,
     scale_noise,
 )
-from reflex_envs.sim.robot import THREE_FINGER, TWO_FINGER, _as_slice
+from reflex_envs.sim.robot import THREE_FINGER, TWO_FINGER, address_index
+from tests.test_reflex_bit_identity import ref_grasp_angles
 
 
 # ------------------------------------------------------------ the numpy reference arithmetic
+def ref_divide(a: float, b: float) -> float:
+    """a / b as numpy divides (inf or NaN, with its warning, for b == 0)."""
+    return a / b if b != 0.0 else float(np.divide(a, b))
+
+
+def ref_contact_rows(reading: TactileReading) -> list[bool]:
+    return [any(row) for row in reading.point.tolist()]
+
+
+def ref_normal_forces(reading: TactileReading) -> list[float]:
+    # Plain floats: for two 3-vectors this is several times faster than numpy calls.
+    values = []
+    for (fx, fy, fz), (px, py, pz) in zip(
+        reading.force.tolist(), reading.point.tolist(), strict=True
+    ):
+        norm = math.sqrt(px * px + py * py + pz * pz)
+        values.append(-(fx * px + fy * py + fz * pz) / norm if norm > 0.0 else 0.0)
+    return values
+
+
 def ref_location_noise(reading: TactileReading, rng: np.random.Generator, std_rad: float):
     n = reading.n_fingertips
     z = rng.standard_normal(4 * n)
-    if not any(reading.point.ravel().tolist()):
+    if not any(reading.point.ravel().tolist()):  # no contact point: nothing to move
         return reading
     gauss = z[: 3 * n].reshape(n, 3)
     angle = 0.0 + std_rad * z[3 * n :]
     cos, sin = np.cos(angle).tolist(), np.sin(angle).tolist()
     point = reading.point
     radius = [math.sqrt(x) for x in np.einsum("ij,ij->i", point, point).tolist()]
-    u = [
+    u = [  # zero rows stay zero
         [c / (r if r > 0.0 else 1.0) for c in row]
         for row, r in zip(point.tolist(), radius, strict=True)
     ]
@@ -61,10 +83,9 @@ def ref_location_noise(reading: TactileReading, rng: np.random.Generator, std_ra
     tangent_norm = [math.sqrt(x) for x in np.einsum("ij,ij->i", t_array, t_array).tolist()]
     rotated = np.array(
         [
-            [(r * c) * uc + divide(r * s, n) * tc for uc, tc in zip(u_row, t_row, strict=True)]
-            for r, c, s, n, u_row, t_row in zip(
-                radius, cos, sin, tangent_norm, u, tangent, strict=True
-            )  # fmt: skip
+            [(r * c) * uc + ref_divide(r * s, n) * tc for uc, tc in zip(u_row, t_row, strict=True)]
+            for r, c, s, n, u_row, t_row in zip(radius, cos, sin, tangent_norm, u, tangent,
+                                                strict=True)  # fmt: skip
         ]
     )
     return TactileReading(reading.prob, rotated, reading.force)
@@ -73,52 +94,66 @@ def ref_location_noise(reading: TactileReading, rng: np.random.Generator, std_ra
 def ref_contact_probability(
     reading: TactileReading, rng: np.random.Generator, spec: ContactProbability
 ) -> TactileReading:
-    has_contact = reading.contact_rows()
+    has_contact = ref_contact_rows(reading)
     n = len(has_contact)
-    if not any(has_contact):
+    if not any(has_contact):  # prob 0 everywhere; the same draws
         if spec.logit_std > 0.0:
             rng.normal(0.0, spec.logit_std, n)
         return TactileReading(np.zeros(n), reading.point, reading.force)
     f50, width = spec.force_50_newton, spec.width_newton
-    logit = [(f - f50) / width for f in reading.normal_forces()]
+    logit = [(f - f50) / width for f in ref_normal_forces(reading)]
     if spec.logit_std > 0.0:
         noise = rng.normal(0.0, spec.logit_std, n).tolist()
         logit = [a + b for a, b in zip(logit, noise, strict=True)]
     tanh = np.tanh(np.array([0.5 * a for a in logit])).tolist()
+    # the logistic function, overflow-free; 0 without a contact point
     prob = [0.5 * (1.0 + h) * c for h, c in zip(tanh, has_contact, strict=True)]
     return TactileReading(np.array(prob), reading.point, reading.force)
 
 
-def ref_min_force(reading: TactileReading, newtons: float) -> TactileReading:
-    if newtons > 0.0 and not any(reading.point.ravel().tolist()):
-        return TactileReading(reading.prob * 0.0, reading.point * 0.0, reading.force * 0.0)
-    lost = [f < newtons for f in reading.normal_forces()]
+def ref_without_rows(reading: TactileReading, lost: list[bool]) -> TactileReading:
     if not any(lost):
         return reading
     keep = ~np.array(lost)
-    return TactileReading(reading.prob * keep, reading.point * keep[:, None],
-                          reading.force * keep[:, None])  # fmt: skip
+    return TactileReading(
+        prob=reading.prob * keep,
+        point=reading.point * keep[:, None],
+        force=reading.force * keep[:, None],
+    )
+
+
+def ref_min_force(reading: TactileReading, newtons: float) -> TactileReading:
+    if newtons > 0.0 and not any(reading.point.ravel().tolist()):  # every normal force 0
+        return TactileReading(reading.prob * 0.0, reading.point * 0.0, reading.force * 0.0)
+    return ref_without_rows(reading, [f < newtons for f in ref_normal_forces(reading)])
 
 
 def ref_ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info) -> TactileReading:
     tip_geoms = info.fingertip_geom_ids.tolist()
     n = len(tip_geoms)
-    reading = TactileReading.no_contact(n)
     if data.ncon == 0:
-        return reading
+        return TactileReading.no_contact(n)
     contacts = data.contact
+    # Plain ints: for the few contacts of a step, faster than numpy's comparisons.
     pairs = contacts.geom.tolist()
     touching = [i for i, (g1, g2) in enumerate(pairs) if g1 in tip_geoms or g2 in tip_geoms]
-    frames, positions = contacts.frame, contacts.pos
-    force_world, direction_world = np.zeros((n, 3)), np.zeros((n, 3))
-    normal_total, wrench = [0.0] * n, np.zeros(6)
-    for c in touching:
-        geom1, geom2 = pairs[c]
-        mujoco.mj_contactForce(model, data, c, wrench)
+    reading = TactileReading.no_contact(n)
+    if not touching:  # no contact involves a fingertip
+        return reading
+    frames = contacts.frame
+    positions = contacts.pos
+    force_world = np.zeros((n, 3))
+    direction_world = np.zeros((n, 3))
+    normal_total = [0.0] * n
+    wrench = np.zeros(6)
+    for i in touching:
+        geom1, geom2 = pairs[i]
+        mujoco.mj_contactForce(model, data, i, wrench)
         normal = float(wrench[0])
-        if not normal > 0.0:
+        if normal <= 0.0:
             continue
-        force_on_geom2 = wrench[:3] @ frames[c].reshape(3, 3)
+        # Contact frame rows: normal (geom1 -> geom2), two tangents; the force acts on geom2.
+        force_on_geom2 = wrench[:3] @ frames[i].reshape(3, 3)
         for tip, geom_id in enumerate(tip_geoms):
             if geom_id == geom2:
                 force_world[tip] += force_on_geom2
@@ -126,7 +161,7 @@ def ref_ideal_reading(model: mujoco.MjModel, data: mujoco.MjData, info) -> Tacti
                 force_world[tip] -= force_on_geom2
             else:
                 continue
-            offset = positions[c] - data.geom_xpos[geom_id]
+            offset = positions[i] - data.geom_xpos[geom_id]
             dist = math.sqrt(offset @ offset)
             if dist > 0.0:
                 direction_world[tip] += (normal / dist) * offset
@@ -163,26 +198,31 @@ def ref_contacts_in_world(data, robot, point_local):
 
 def ref_grasp_observation(data, robot, reading) -> dict[str, np.ndarray]:
     ids = robot.fingertip_site_ids
-    layout = _buffer(len(robot.qpos_adr), len(ids))
-    at, flat = layout.slices, np.empty(layout.size)
-    flat[at["qpos"]], flat[at["qvel"]] = data.qpos[robot.qpos_adr], data.qvel[robot.dof_adr]
+    buffer = _buffer(len(robot.qpos_adr), len(ids))
+    at = buffer.slices
+    flat = np.empty(buffer.size)
+    flat[at["qpos"]] = data.qpos[robot.qpos_adr]
+    flat[at["qvel"]] = data.qvel[robot.dof_adr]
     flat[at["fingertip_pos"]] = data.site_xpos[ids].ravel()
-    for quat, site in zip(layout.quat, ids.tolist(), strict=True):
-        mujoco.mju_mat2Quat(flat[quat], data.site_xmat[site])
+    site_xmat = data.site_xmat
+    for quat, site in zip(buffer.quat, ids.tolist(), strict=True):
+        mujoco.mju_mat2Quat(flat[quat], site_xmat[site])
     flat[at["tactile_prob"]] = reading.prob
     flat[at["tactile_point"]] = reading.point.ravel()
+    # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
     force = flat[at["tactile_force"]]
     np.minimum(np.maximum(reading.force.ravel(), -FORCE_RANGE), FORCE_RANGE, out=force)
-    if reading.point.any():
+    if reading.point.any():  # contacts_in_world gives zeros without a contact point
         points, normals = ref_contacts_in_world(data, robot, reading.point)
         flat[at["contact_point"]] = points.ravel()
         flat[at["contact_normal"]] = normals.ravel()
     else:
         flat[at["contact_point"].start : at["contact_normal"].stop] = 0.0
-    flat32, views = flat.astype(np.float32), {}
-    for key, span, shape in layout.views:
-        views[key] = flat32[span] if shape is None else flat32[span].reshape(shape)
-    return views
+    flat32 = flat.astype(np.float32)
+    return {
+        key: flat32[span] if shape is None else flat32[span].reshape(shape)
+        for key, span, shape in buffer.views
+    }
 
 
 def ref_across(fingertip_pos: np.ndarray, opposition) -> np.ndarray:
@@ -200,6 +240,7 @@ def ref_fingertip_twists(test: LiftTest, fingertip_pos: np.ndarray, normal_force
     phase, k = test.phase(), test.phase_step()
     m = len(fingertip_pos)
     inward = ref_across(fingertip_pos, test.opposition)
+    # np.linalg.norm(inward, axis=1, keepdims=True): its operations, without its dispatch
     inward /= np.sqrt(np.add.reduce(inward * inward, axis=1, keepdims=True))
     error = test._grip_target - np.asarray(normal_force, dtype=float)
     speed = np.minimum(np.maximum(c.lift_grip_gain * error, -c.squeeze_speed), c.squeeze_speed)
@@ -315,7 +356,7 @@ def test_the_ideal_reading_observation_and_true_angle_are_the_numpy_ones(grasp_s
             for key in want:
                 assert got[key].dtype == want[key].dtype and got[key].shape == want[key].shape
                 assert got[key].tobytes() == want[key].tobytes(), key
-            world = contacts_in_world(data, robot, reading.point)
+            world = contact_rows_in_world(data, robot, reading.point)
             ref_world = ref_contacts_in_world(data, robot, reading.point)
             assert same(world[0], ref_world[0]) and same(world[1], ref_world[1])
         true_contact = in_contact(ideal.prob)
@@ -323,7 +364,7 @@ def test_the_ideal_reading_observation_and_true_angle_are_the_numpy_ones(grasp_s
         angle = env._true_mean_angle(ideal, true_contact)
         if true_contact.all():
             points, normals = ref_contacts_in_world(data, robot, ideal.point)
-            assert same(angle, float(grasp_angles(points, normals).mean()))
+            assert same(angle, float(ref_grasp_angles(points, normals).mean()))
             angles += 1
         else:
             assert math.isnan(angle)
@@ -340,10 +381,12 @@ def test_across_and_the_lift_twists_are_the_numpy_ones(
         GraspTaskConfig(squeeze_speed=0.0),  # a clip bound of 0: numpy's signed-zero ties
         GraspTaskConfig(squeeze_speed=1.0, lift_grip_gain=1.0),
     )
+    phases = set()
     for config in configs:
-        for disturbance in ("none", "shake"):
+        for disturbance in ("none", "shake", "wrench"):
             test = LiftTest(config, 0.005, disturbance, opposition)
             while not test.done:
+                phases.add(test.phase())
                 tips = rng.standard_normal((m, 3)) * 0.05
                 tips[rng.random((m, 3)) < 0.1] = -0.0
                 force = rng.uniform(0.0, 10.0, m)
@@ -353,11 +396,13 @@ def test_across_and_the_lift_twists_are_the_numpy_ones(
                 else:  # (a NaN times a NaN: which NaN's sign numpy keeps varies by lane)
                     force[rng.random(m) < 0.05] = np.nan
                 normal_force = force if rng.random() < 0.5 else force.tolist()
-                assert same(across(tips, opposition), ref_across(tips, opposition))
+                got_across = np.array(across_rows(tips.tolist(), opposition))
+                assert same(got_across, ref_across(tips, opposition))
                 with np.errstate(invalid="ignore", divide="ignore"):
                     want = ref_fingertip_twists(test, tips, normal_force)
                     got = test.fingertip_twists(tips, normal_force)
                 assert same(got[0], want[0]) and same(got[1], want[1]) and got[2] == want[2]
+    assert {"shake", "twist", "release", "pull"} <= phases
 
 
 def test_the_robot_indices_are_slices_of_the_same_entries() -> None:
@@ -368,5 +413,5 @@ def test_the_robot_indices_are_slices_of_the_same_entries() -> None:
     assert same(data.qpos[robot.qpos_index], data.qpos[robot.qpos_adr])
     assert same(data.qvel[robot.dof_index], data.qvel[robot.dof_adr])
     gappy = np.array([3, 4, 6])
-    assert _as_slice(gappy) is gappy and _as_slice(np.array([5])) == slice(5, 6)
+    assert address_index(gappy) is gappy and address_index(np.array([5])) == slice(5, 6)
     env.close()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import re
 
 import gymnasium as gym
 import mujoco
@@ -14,13 +15,15 @@ from policies import ReflexPolicy
 from reflex_envs.control import FingertipController
 from reflex_envs.control.limits.collision_pairs import DEFAULT_COLLISION_PAIRS, collision_pairs
 from reflex_envs.envs.disturbance import ShakeScript, WrenchRamp
-from reflex_envs.envs.grasp_axis import across, distance_to_fingertips, grasp_axis
+from reflex_envs.envs.grasp_axis import across_rows, distance_to_fingertips, grasp_axis
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.grasp_interface import decode_action, encode_action
 from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.sim.robot import (
+    ROBOT_XML,
     THREE_FINGER,
     TWO_FINGER,
+    ArmHand,
     RobotInfo,
     arm_hand_for,
     arm_hand_of,
@@ -169,10 +172,24 @@ def test_closing_three_fingers_touches_and_lifts_the_object() -> None:
     env.close()
 
 
+@pytest.mark.parametrize(
+    ("opposition", "named"),
+    [
+        (((0, 2), ()), "side 1 is empty"),
+        (((0, 2), (1, 2)), "fingertips [2] are on both sides"),
+        (((0, 3), (1,)), "fingertips [3] are not in range(3)"),
+        (((0,), (1,)), "fingertips [2] are on neither side"),
+    ],
+)
+def test_an_opposition_that_does_not_split_the_fingertips_is_named(opposition, named) -> None:
+    with pytest.raises(ValueError, match=re.escape(named)):
+        ArmHand(name="bad", xml=ROBOT_XML, fingers=(1, 2, 3), opposition=opposition)
+
+
 def test_grasp_axis_sides_and_hull_distance() -> None:
     axis = grasp_axis(TIPS3, THREE_FINGER.opposition)
     np.testing.assert_allclose(axis, [0.0, 1.0, 0.0])
-    inward = across(TIPS3, THREE_FINGER.opposition)
+    inward = np.array(across_rows(TIPS3.tolist(), THREE_FINGER.opposition))
     np.testing.assert_allclose(inward, [[0, -0.1, 0], [0, 0.1, 0], [0, -0.1, 0]], atol=1e-15)
     np.testing.assert_array_equal(side_shares(THREE_FINGER.opposition, 3), [0.5, 1.0, 0.5])
     # two fingertips: the segment; three: the triangle (inside: the plane distance)

@@ -458,10 +458,7 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         the reading); NaN unless every fingertip touches."""
         if not all(true_contact.tolist()):
             return float("nan")
-        ids = self.robot.fingertip_site_ids
-        points, normals = contact_rows_in_world(
-            self.data.site_xmat[ids], self.data.site_xpos[ids], ideal.point
-        )  # contacts_in_world's rows
+        points, normals = contact_rows_in_world(self.data, self.robot, ideal.point)
         phi = grasp_angle_rows(points, normals).tolist()
         return total(phi) / len(phi)  # np.mean's operations: numpy's sum, one division
 

@@ -39,19 +39,14 @@ def grasp_axis(fingertip_pos: np.ndarray, opposition: Opposition = PINCH) -> np.
     return axis / np.linalg.norm(axis)
 
 
-def across(fingertip_pos: np.ndarray, opposition: Opposition = PINCH) -> np.ndarray:
-    """Per fingertip, the other side's centre minus its own side's [m], shape (m, 3): the
-    direction in which it squeezes (for two fingers, each fingertip toward the other)."""
-    return np.array(across_rows(np.asarray(fingertip_pos, dtype=float).tolist(), opposition))
-
-
 def across_rows(
     fingertip_pos: list[list[float]], opposition: Opposition = PINCH
 ) -> list[list[float]]:
-    """:func:`across` of m rows of 3 plain floats, as rows: the same values (each side's centre
-    as :func:`side_centre` computes it; vec3.sum_rows is numpy's column sum)."""
+    """Per fingertip, the other side's centre minus its own side's [m], m rows of 3 plain floats:
+    the direction in which it squeezes (for two fingers, each fingertip toward the other). Each
+    side's centre is :func:`side_centre`'s value (vec3.sum_rows is numpy's column sum)."""
     a, b = (_side_centre_row(fingertip_pos, side) for side in opposition)
-    out: list[list[float]] = [[]] * len(fingertip_pos)
+    out: list[list[float]] = [[] for _ in fingertip_pos]
     for side, (here, there) in zip(opposition, ((a, b), (b, a)), strict=True):
         for i in side:
             out[i] = [there[0] - here[0], there[1] - here[1], there[2] - here[2]]

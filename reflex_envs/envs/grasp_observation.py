@@ -15,29 +15,21 @@ import numpy as np
 
 from reflex_envs.envs.grasp_interface import FORCE_RANGE
 from reflex_envs.sensors import TactileReading
+from reflex_envs.sensors.reading import has_contact_rows
 from reflex_envs.sim.robot import RobotInfo
 
 
-def contacts_in_world(
+def contact_rows_in_world(
     data: mujoco.MjData, robot: RobotInfo, point_local: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """World-frame contact points [m] and unit normals (out of the fingertip, into the object).
+) -> tuple[list[list[float]], list[list[float]]]:
+    """World-frame contact points [m] and unit normals (out of the fingertip, into the object),
+    m rows of 3 plain floats each, from the fingertip sites' frames in ``data``.
 
     ``point_local`` (m, 3) are contact points in the fingertip frames; rows of zeros (no
     contact) give zero points and normals.
     """
     ids = robot.fingertip_site_ids
-    if not point_local.any():  # no contact: what the general path gives, without its work
-        return np.zeros((len(ids), 3)), np.zeros((len(ids), 3))
-    points, normals = contact_rows_in_world(data.site_xmat[ids], data.site_xpos[ids], point_local)
-    return np.array(points), np.array(normals)
-
-
-def contact_rows_in_world(
-    site_xmat: np.ndarray, site_xpos: np.ndarray, point_local: np.ndarray
-) -> tuple[list[list[float]], list[list[float]]]:
-    """:func:`contacts_in_world` as m rows of 3 plain floats each, from the fingertip sites'
-    rotation matrices (m, 9) and centres (m, 3) [m] (``data.site_xmat`` / ``site_xpos`` rows)."""
+    site_xmat, site_xpos = data.site_xmat[ids], data.site_xpos[ids]
     rot = site_xmat.reshape(len(site_xmat), 3, 3)
     offset = np.einsum("kij,kj->ki", rot, point_local).tolist()  # einsum: its summation order
     # Plain floats: np.linalg.norm's sequential sum and numpy's elementwise IEEE arithmetic.
@@ -124,8 +116,8 @@ def grasp_observation(
     # np.minimum/np.maximum: np.clip's values, without its Python dispatch.
     force = flat[at["tactile_force"]]
     np.minimum(np.maximum(reading.force.ravel(), -FORCE_RANGE), FORCE_RANGE, out=force)
-    if any(map(any, point.tolist())):  # point.any(); contacts_in_world gives zeros without one
-        points, normals = contact_rows_in_world(site_xmat, site_xpos, point)
+    if any(has_contact_rows(point.tolist())):  # point.any(); zeros without a contact point
+        points, normals = contact_rows_in_world(data, robot, point)
         flat[at["contact_point"]] = [x for row in points for x in row]
         flat[at["contact_normal"]] = [x for row in normals for x in row]
     else:

@@ -55,7 +55,8 @@ class LiftTest:
     """Desired fingertip twists [m/s, rad/s; world frame] of the lift test, step by step.
 
     Grip: each fingertip moves across the grasp axis toward the other side
-    (:func:`~reflex_envs.envs.grasp_axis.across`; two fingers: along the line toward the other) at
+    (:func:`~reflex_envs.envs.grasp_axis.across_rows`; two fingers: along the line toward the
+    other) at
     ``clip(lift_grip_gain (s_i lift_grip_force - F_i), +-squeeze_speed)``, F_i its sensed normal
     force [N] (0 without a sensed contact) and s_i its share of its side's force
     (:func:`~reflex_envs.sim.robot.side_shares`: 1 with two fingers; 1/2, 1, 1/2 with three,

@@ -7,7 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from reflex_envs.checks import check_non_negative, check_positive, check_probability
-from reflex_envs.sensors.reading import FORCE_RANGE, TactileReading, normal_force_rows
+from reflex_envs.sensors.reading import (
+    FORCE_RANGE,
+    TactileReading,
+    has_contact_rows,
+    normal_force_rows,
+)
 from reflex_envs.sensors.sensing_area import PHI_RANGE_RAD, THETA_RANGE_RAD, point_from_angles
 from reflex_envs.sensors.stage import Stage
 
@@ -57,7 +62,7 @@ class _MinForceStage:
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         newtons = self._newtons
         point = reading.point.tolist()
-        if newtons > 0.0 and not any(map(any, point)):  # every normal force 0
+        if newtons > 0.0 and not any(has_contact_rows(point)):  # every normal force 0
             return TactileReading(reading.prob * 0.0, reading.point * 0.0, reading.force * 0.0)
         forces = normal_force_rows(reading.force.tolist(), point)
         return _without_rows(reading, [f < newtons for f in forces])
@@ -99,7 +104,7 @@ class _ContactProbabilityStage:
     def __call__(self, reading: TactileReading, t: float) -> TactileReading:
         spec = self._spec
         point = reading.point.tolist()
-        has_contact = [any(row) for row in point]  # TactileReading.contact_rows
+        has_contact = has_contact_rows(point)
         n = len(has_contact)
         if not any(has_contact):  # prob 0 everywhere; the same draws
             if spec.logit_std > 0.0:

@@ -9,7 +9,7 @@ import numpy as np
 
 from reflex_envs.checks import check_non_negative
 from reflex_envs.geometry.vec3 import divide
-from reflex_envs.sensors.reading import FORCE_RANGE, TactileReading
+from reflex_envs.sensors.reading import FORCE_RANGE, TactileReading, has_contact_rows
 from reflex_envs.sensors.stage import Stage
 
 
@@ -47,7 +47,7 @@ class _LocationNoiseStage:
         n = len(point)
         z = self._rng.standard_normal(4 * n)
         rows = point.tolist()
-        if not any(map(any, rows)):  # no contact point: nothing to move
+        if not any(has_contact_rows(rows)):  # no contact point: nothing to move
             return reading
         normals = z.tolist()
         std = self._std_rad

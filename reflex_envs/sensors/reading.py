@@ -56,8 +56,8 @@ class TactileReading:
         return np.array(self.contact_rows())
 
     def contact_rows(self) -> list[bool]:
-        """:attr:`has_contact` as plain bools (row != 0 anywhere; NaN counts as nonzero)."""
-        return [any(row) for row in self.point.tolist()]
+        """:attr:`has_contact` as plain bools (:func:`has_contact_rows` of ``point``)."""
+        return has_contact_rows(self.point.tolist())
 
     @property
     def normal_force(self) -> np.ndarray:
@@ -74,6 +74,12 @@ class TactileReading:
     def copy(self) -> TactileReading:
         """A deep copy (new arrays)."""
         return TactileReading(self.prob.copy(), self.point.copy(), self.force.copy())
+
+
+def has_contact_rows(point: list[list[float]]) -> list[bool]:
+    """Per row of ``point`` (m rows of 3 plain floats, fingertip frame [m]), whether it reports a
+    contact: a component != 0 (NaN counts as nonzero, as in ``point.any(axis=1)``)."""
+    return [any(row) for row in point]
 
 
 def normal_force_rows(force: list[list[float]], point: list[list[float]]) -> list[float]:

@@ -54,6 +54,21 @@ def side_shares(opposition: Opposition, m: int) -> np.ndarray:
     return shares
 
 
+def check_opposition(opposition: Opposition, m: int) -> None:
+    """ValueError naming the bad indices unless ``opposition``'s two sides are non-empty,
+    disjoint and together cover the fingertips ``range(m)``."""
+    first, second = (set(side) for side in opposition)
+    problems = [f"side {k} is empty" for k, side in enumerate((first, second)) if not side]
+    if first & second:
+        problems.append(f"fingertips {sorted(first & second)} are on both sides")
+    if outside := sorted((first | second) - set(range(m))):
+        problems.append(f"fingertips {outside} are not in range({m})")
+    if missing := sorted(set(range(m)) - first - second):
+        problems.append(f"fingertips {missing} are on neither side")
+    if problems:
+        raise ValueError(f"opposition {opposition} of {m} fingertips: {'; '.join(problems)}")
+
+
 @dataclass(frozen=True)
 class ArmHand:
     """One arm-hand: its fingers, their order in every array, and how its MJCF is built.
@@ -77,6 +92,9 @@ class ArmHand:
     opposition: Opposition
     mounts: tuple[FingerMount, ...] = ()
     side_by_side: tuple[tuple[int, int], ...] = ()
+
+    def __post_init__(self) -> None:
+        check_opposition(self.opposition, len(self.fingers))
 
     @property
     def finger_joints(self) -> tuple[str, ...]:
@@ -251,9 +269,10 @@ def load_robot_spec(arm_hand: ArmHand = TWO_FINGER) -> mujoco.MjSpec:
     return arm_hand.spec()
 
 
-def _as_slice(adr: np.ndarray) -> slice | np.ndarray:
-    """The slice of the addresses ``adr`` where they are consecutive and increasing, else
-    ``adr``: either indexes the same entries in the same order."""
+def address_index(adr: np.ndarray) -> slice | np.ndarray:
+    """The slice of the addresses ``adr`` (e.g. ``jnt_qposadr`` rows) where they are consecutive
+    and increasing, else ``adr``: either indexes the same entries in the same order (a slice is
+    numpy's basic indexing: a view to read, assigned without fancy indexing)."""
     values = adr.tolist()
     if values and values == list(range(values[0], values[0] + len(values))):
         return slice(values[0], values[0] + len(values))
@@ -292,12 +311,12 @@ class RobotInfo:
     def qpos_index(self) -> slice | np.ndarray:
         """``qpos_adr`` as an index of ``data.qpos``: a slice where the addresses are consecutive
         (numpy's basic indexing, a view: copy it to keep the values), else the array itself."""
-        return _as_slice(self.qpos_adr)
+        return address_index(self.qpos_adr)
 
     @cached_property
     def dof_index(self) -> slice | np.ndarray:
         """``dof_adr`` as an index of ``data.qvel`` (as :attr:`qpos_index`)."""
-        return _as_slice(self.dof_adr)
+        return address_index(self.dof_adr)
 
     @property
     def joints(self) -> tuple[str, ...]:

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from reflex_envs.control.kinematics.interface import GeomPair, PairDistances, lookup, validate_pairs
-from reflex_envs.sim.robot import JOINTS
+from reflex_envs.sim.robot import JOINTS, address_index
 
 MAX_DISTANCE = 10.0
 """Distance queries stop at this separation [m]; every pair of a 1 m robot is closer."""
@@ -132,9 +132,7 @@ class MujocoKinematics:
         self._joints = tuple(joints)
         self._joint_ids = ids
         self._qpos_adr = model.jnt_qposadr[ids]
-        first = int(self._qpos_adr[0])
-        contiguous = np.array_equal(self._qpos_adr, np.arange(first, first + len(ids)))
-        self._qpos_index = slice(first, first + len(ids)) if contiguous else self._qpos_adr
+        self._qpos_index = address_index(self._qpos_adr)
         """Where q sits in qpos: a slice when contiguous (assigned without fancy indexing)."""
         dof_adr = model.jnt_dofadr[ids]
         self._dof_order = None if np.array_equal(dof_adr, np.arange(model.nv)) else dof_adr
