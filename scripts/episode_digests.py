@@ -1,10 +1,10 @@
 """sha256 digests of whole seeded episodes, to show that a change keeps every episode bit for bit.
 
 Each digest covers every observation, action, reward, flag and info of one episode (reset to the
-end of its lift test or its time limit): the reflex policies with lift tests, shakes and 4x
-tactile noise on Grasp-v0 and GraspSlippery-v0, random actions with a lift request, the
-three-finger hand with CFGD and its virtual-finger and barrier variants, and Antipodal-v0 with
-two and three contacts. Record the digests on the code before a change, check them after it.
+end of its lift test or its time limit): the reflex policies with lift tests, shakes, wrench
+ramps (twist, release, pull) and 4x tactile noise on Grasp-v0 and GraspSlippery-v0, random
+actions with a lift request, the three-finger hand with CFGD (also under the wrench ramps) and
+its virtual-finger and barrier variants, and Antipodal-v0 with two and three contacts. Record the digests on the code before a change, check them after it.
 Floating point differs across library versions and CPUs, so digests hold for the versions (and
 machine) they were recorded with; ``--check`` says when the versions differ.
 
@@ -35,6 +35,7 @@ CASES: tuple[tuple[str, int, str, dict[str, Any]], ...] = (
     ("ReflexEnvs/Grasp-v0", 2, "vanilla", {}),
     ("ReflexEnvs/Grasp-v0", 3, "cfgd", {"disturbance": "shake"}),
     ("ReflexEnvs/Grasp-v0", 4, "cfgd", {"tactile_noise_scale": 4.0, "disturbance": "shake"}),
+    ("ReflexEnvs/Grasp-v0", 7, "cfgd", {"disturbance": "wrench"}),
     ("ReflexEnvs/GraspSlippery-v0", 1000, "cfgd", {}),
     ("ReflexEnvs/GraspSlippery-v0", 1001, "pgd", {}),
     ("ReflexEnvs/GraspSlippery-v0", 1002, "vanilla", {}),
@@ -43,6 +44,7 @@ CASES: tuple[tuple[str, int, str, dict[str, Any]], ...] = (
     ("ReflexEnvs/Grasp3FSlippery-v0", 1, "policies.reflex.variants:cfgd_virtual_fingers", {}),
     ("ReflexEnvs/Grasp3F-v0", 2, "policies.reflex.variants:cfgd_barrier", {}),
     ("ReflexEnvs/Grasp3F-v0", 3, "random", {}),
+    ("ReflexEnvs/Grasp3F-v0", 8, "cfgd", {"disturbance": "wrench"}),
     ("ReflexEnvs/Antipodal-v0", 0, "antipodal_cfgd", {}),
     ("ReflexEnvs/Antipodal-v0", 1, "antipodal_pgd", {"n_contacts": 3}),
 )
