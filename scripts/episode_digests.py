@@ -1,10 +1,11 @@
 """sha256 digests of whole seeded episodes, to show that a change keeps every episode bit for bit.
 
 Each digest covers every observation, action, reward, flag and info of one episode (reset to the
-end of its lift test or its time limit): the reflex policies with lift tests, shakes, wrench
-ramps (twist, release, pull) and 4x tactile noise on Grasp-v0 and GraspSlippery-v0, random
-actions with a lift request, the three-finger hand with CFGD (also under the wrench ramps) and
-its virtual-finger and barrier variants, and Antipodal-v0 with two and three contacts. Record the digests on the code before a change, check them after it.
+end of its lift test or its time limit): the reflex policies with lift tests, shakes and 4x
+tactile noise on Grasp-v0 and GraspSlippery-v0, CFGD under the wrench ramps (twist, release,
+pull) on Grasp-v0, random actions with a lift request, the three-finger hand with CFGD (also under
+the wrench ramps) and its virtual-finger and barrier variants, and Antipodal-v0 with two and
+three contacts. Record the digests on the code before a change, check them after it.
 Floating point differs across library versions and CPUs, so digests hold for the versions (and
 machine) they were recorded with; ``--check`` says when the versions differ.
 

@@ -126,7 +126,10 @@ class LiftTest:
         # Plain floats: numpy's elementwise IEEE arithmetic, each row's squared norm summed in
         # order from +0.0 (as np.add.reduce sums a row of 3), numpy's division (NaN for
         # coincident fingertips), the speed clipped as np.minimum/np.maximum clip (NaN kept,
-        # the bound on a tie).
+        # the bound on a tie). The one difference from the numpy code: a NaN normal force on
+        # coincident fingertips multiplies a NaN speed by a NaN direction, and which operand's
+        # sign bit the NaN product keeps may differ from numpy's (which varies by SIMD lane).
+        # The env never gets there: non-finite physics raises PhysicsDiverged first.
         rows = []
         for (x, y, z), target, force in zip(
             across_rows(np.asarray(fingertip_pos, dtype=float).tolist(), self.opposition),

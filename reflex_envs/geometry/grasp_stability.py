@@ -53,8 +53,10 @@ def grasp_angles(points: Array, normals: Array) -> Array:
     return grasp_angle_rows(points.tolist(), normals.tolist())
 
 
-def grasp_angle_rows(points: list, normals: list) -> Array:
-    """:func:`grasp_angles` of m >= 2 rows of 3 plain floats each (unchecked): its values."""
+def grasp_angle_rows(points: list[list[float]], normals: list[list[float]]) -> Array:
+    """phi_i [rad] for each contact, shape ``(m,)``: :func:`grasp_angles`' values from m >= 2
+    contact points c_i [m] and normals n_i (into the object, not necessarily unit length), both
+    world frame, as m rows of 3 plain floats each (unchecked)."""
     sines, cosines, defined = [], [], []
     for (bx, by, bz), (nx, ny, nz) in zip(_levers(points), normals, strict=True):
         cx, cy, cz = ny * bz - nz * by, nz * bx - nx * bz, nx * by - ny * bx  # n x b

@@ -108,7 +108,7 @@ class _ContactProbabilityStage:
         n = len(has_contact)
         if not any(has_contact):  # prob 0 everywhere; the same draws
             if spec.logit_std > 0.0:
-                self._rng.normal(0.0, spec.logit_std, n)
+                self._rng.standard_normal(n)
             return TactileReading(np.zeros(n), reading.point, reading.force)
         # Plain floats for the elementwise arithmetic (IEEE: the values numpy gives).
         f50, width = spec.force_50_newton, spec.width_newton
@@ -161,7 +161,7 @@ class _FalsePositiveStage:
         n = reading.n_fingertips
         u = self._rng.random(3 * n)
         rate = self._spec.rate
-        candidate = [x < rate for x in u.tolist()[:n]]
+        candidate = [x < rate for x in u[:n].tolist()]
         if not any(candidate):
             return reading
         ghost = np.array(candidate) & ~reading.has_contact
