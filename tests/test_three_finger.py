@@ -179,6 +179,7 @@ def test_closing_three_fingers_touches_and_lifts_the_object() -> None:
         (((0, 2), (1, 2)), "fingertips [2] are on both sides"),
         (((0, 3), (1,)), "fingertips [3] are not in range(3)"),
         (((0,), (1,)), "fingertips [2] are on neither side"),
+        (((0, 2, 0), (1,)), "fingertips [0] repeated on side 0"),
     ],
 )
 def test_an_opposition_that_does_not_split_the_fingertips_is_named(opposition, named) -> None:

@@ -56,9 +56,12 @@ def side_shares(opposition: Opposition, m: int) -> np.ndarray:
 
 def check_opposition(opposition: Opposition, m: int) -> None:
     """ValueError naming the bad indices unless ``opposition``'s two sides are non-empty,
-    disjoint and together cover the fingertips ``range(m)``."""
+    disjoint (each index once) and together cover the fingertips ``range(m)``."""
     first, second = (set(side) for side in opposition)
-    problems = [f"side {k} is empty" for k, side in enumerate((first, second)) if not side]
+    problems = [f"side {k} is empty" for k, side in enumerate(opposition) if not side]
+    for k, side in enumerate(opposition):
+        if repeated := sorted({i for i in side if side.count(i) > 1}):
+            problems.append(f"fingertips {repeated} repeated on side {k}")
     if first & second:
         problems.append(f"fingertips {sorted(first & second)} are on both sides")
     if outside := sorted((first | second) - set(range(m))):
