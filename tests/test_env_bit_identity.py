@@ -23,7 +23,12 @@ from policies import ReflexPolicy
 from reflex_envs.envs.grasp_axis import across_rows, side_centre
 from reflex_envs.envs.grasp_config import GraspTaskConfig
 from reflex_envs.envs.grasp_interface import FORCE_RANGE, in_contact
-from reflex_envs.envs.grasp_observation import _buffer, contact_rows_in_world, grasp_observation
+from reflex_envs.envs.grasp_observation import (
+    _buffer,
+    contact_rows_in_world,
+    fingertip_frames,
+    grasp_observation,
+)
 from reflex_envs.envs.lift_test import LiftTest
 from reflex_envs.sensors import (
     PRESETS,
@@ -356,7 +361,7 @@ def test_the_ideal_reading_observation_and_true_angle_are_the_numpy_ones(grasp_s
             for key in want:
                 assert got[key].dtype == want[key].dtype and got[key].shape == want[key].shape
                 assert got[key].tobytes() == want[key].tobytes(), key
-            world = contact_rows_in_world(data, robot, reading.point)
+            world = contact_rows_in_world(*fingertip_frames(data, robot), reading.point)
             ref_world = ref_contacts_in_world(data, robot, reading.point)
             assert same(world[0], ref_world[0]) and same(world[1], ref_world[1])
         true_contact = in_contact(ideal.prob)

@@ -25,7 +25,11 @@ from reflex_envs.envs.grasp_interface import (
     in_contact,
     measured_mean_angle,
 )
-from reflex_envs.envs.grasp_observation import contact_rows_in_world, grasp_observation
+from reflex_envs.envs.grasp_observation import (
+    contact_rows_in_world,
+    fingertip_frames,
+    grasp_observation,
+)
 from reflex_envs.envs.lift_outcome import LiftRun
 from reflex_envs.envs.lift_test import lift_phases
 from reflex_envs.envs.pregrasp import EpisodeSetup, sample_setup
@@ -458,7 +462,8 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
         the reading); NaN unless every fingertip touches."""
         if not all(true_contact.tolist()):
             return float("nan")
-        points, normals = contact_rows_in_world(self.data, self.robot, ideal.point)
+        frames = fingertip_frames(self.data, self.robot)
+        points, normals = contact_rows_in_world(*frames, ideal.point)
         phi = grasp_angle_rows(points, normals).tolist()
         return total(phi) / len(phi)  # np.mean's operations: numpy's sum, one division
 

@@ -19,17 +19,22 @@ from reflex_envs.sensors.reading import has_contact_rows
 from reflex_envs.sim.robot import RobotInfo
 
 
+def fingertip_frames(data: mujoco.MjData, robot: RobotInfo) -> tuple[np.ndarray, np.ndarray]:
+    """The fingertip sites' rotation matrices (m, 9) and centres (m, 3) [m], world frame: their
+    ``data.site_xmat`` and ``data.site_xpos`` rows (copies)."""
+    ids = robot.fingertip_site_ids
+    return data.site_xmat[ids], data.site_xpos[ids]
+
+
 def contact_rows_in_world(
-    data: mujoco.MjData, robot: RobotInfo, point_local: np.ndarray
+    site_xmat: np.ndarray, site_xpos: np.ndarray, point_local: np.ndarray
 ) -> tuple[list[list[float]], list[list[float]]]:
     """World-frame contact points [m] and unit normals (out of the fingertip, into the object),
-    m rows of 3 plain floats each, from the fingertip sites' frames in ``data``.
+    m rows of 3 plain floats each, from the fingertip frames (:func:`fingertip_frames`).
 
     ``point_local`` (m, 3) are contact points in the fingertip frames; rows of zeros (no
     contact) give zero points and normals.
     """
-    ids = robot.fingertip_site_ids
-    site_xmat, site_xpos = data.site_xmat[ids], data.site_xpos[ids]
     rot = site_xmat.reshape(len(site_xmat), 3, 3)
     offset = np.einsum("kij,kj->ki", rot, point_local).tolist()  # einsum: its summation order
     # Plain floats: np.linalg.norm's sequential sum and numpy's elementwise IEEE arithmetic.
@@ -106,7 +111,7 @@ def grasp_observation(
     flat = np.empty(buffer.size)
     flat[at["qpos"]] = data.qpos[robot.qpos_index]
     flat[at["qvel"]] = data.qvel[robot.dof_index]
-    site_xpos, site_xmat = data.site_xpos[ids], data.site_xmat[ids]
+    site_xmat, site_xpos = fingertip_frames(data, robot)
     flat[at["fingertip_pos"]] = site_xpos.ravel()
     for quat, mat in zip(buffer.quat, site_xmat, strict=True):
         mujoco.mju_mat2Quat(flat[quat], mat)
@@ -117,7 +122,7 @@ def grasp_observation(
     force = flat[at["tactile_force"]]
     np.minimum(np.maximum(reading.force.ravel(), -FORCE_RANGE), FORCE_RANGE, out=force)
     if any(has_contact_rows(point.tolist())):  # point.any(); zeros without a contact point
-        points, normals = contact_rows_in_world(data, robot, point)
+        points, normals = contact_rows_in_world(site_xmat, site_xpos, point)
         flat[at["contact_point"]] = [x for row in points for x in row]
         flat[at["contact_normal"]] = [x for row in normals for x in row]
     else:
