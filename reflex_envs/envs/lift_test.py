@@ -55,7 +55,8 @@ class LiftTest:
     """Desired fingertip twists [m/s, rad/s; world frame] of the lift test, step by step.
 
     Grip: each fingertip moves across the grasp axis toward the other side
-    (:func:`~reflex_envs.envs.grasp_axis.across`; two fingers: along the line toward the other) at
+    (:func:`~reflex_envs.envs.grasp_axis.across_rows`; two fingers: along the line toward the
+    other) at
     ``clip(lift_grip_gain (s_i lift_grip_force - F_i), +-squeeze_speed)``, F_i its sensed normal
     force [N] (0 without a sensed contact) and s_i its share of its side's force
     (:func:`~reflex_envs.sim.robot.side_shares`: 1 with two fingers; 1/2, 1, 1/2 with three,
@@ -125,7 +126,10 @@ class LiftTest:
         # Plain floats: numpy's elementwise IEEE arithmetic, each row's squared norm summed in
         # order from +0.0 (as np.add.reduce sums a row of 3), numpy's division (NaN for
         # coincident fingertips), the speed clipped as np.minimum/np.maximum clip (NaN kept,
-        # the bound on a tie).
+        # the bound on a tie). The one difference from the numpy code: a NaN normal force on
+        # coincident fingertips multiplies a NaN speed by a NaN direction, and which operand's
+        # sign bit the NaN product keeps may differ from numpy's (which varies by SIMD lane).
+        # The env never gets there: non-finite physics raises PhysicsDiverged first.
         rows = []
         for (x, y, z), target, force in zip(
             across_rows(np.asarray(fingertip_pos, dtype=float).tolist(), self.opposition),
