@@ -8,6 +8,8 @@ arithmetic is the specification): every episode must stay identical to the bit.
 from __future__ import annotations
 
 import pickle
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
@@ -16,20 +18,22 @@ import pytest
 import reflex_envs  # noqa: F401
 from policies import ReflexParams, ReflexPolicy
 from policies.reflex import fields, policy
-from policies.reflex.modes import ModeDecision, ReflexModes
+from policies.reflex.fields import BARRIER_RATIO
+from policies.reflex.modes import Mode, ModeDecision, ReflexModes
 from policies.reflex.virtual_fingers import SideAngles, SideField, side_contacts
 from reflex_envs.envs.grasp_interface import encode_action, encode_velocities
 from reflex_envs.geometry import (
     cross_finger_gradient,
     grasp_angle_gradients,
     grasp_angles,
+    separation_barrier_gradient,
     stability_gradient,
 )
 from reflex_envs.geometry.vec3 import cross, dot, norm, sum_rows, total
 
 N_CASES = 300
 FIELDS = (fields.cfgd_velocity, fields.pgd_velocity, fields.m_contact_adjustment_velocity)
-"""Two with a plain-float form (FIELD_ROWS) and one without (the general path)."""
+"""Two with a plain-float form (a ``rows`` attribute) and one without (the general path)."""
 
 
 # ------------------------------------------------------------ the numpy reference arithmetic
@@ -74,6 +78,35 @@ def ref_cfgd(points: np.ndarray, normals: np.ndarray, speed: float) -> np.ndarra
     return -speed * ref_tangent_projection(ref_cross_finger_gradient(points, normals), normals)
 
 
+def ref_m_contact(points: np.ndarray, normals: np.ndarray, speed: float) -> np.ndarray:
+    """fields.m_contact_adjustment_velocity (CFGD with the separation barrier) on the references."""
+    if len(points) == 2:
+        return ref_cfgd(points, normals, speed)
+    gap = BARRIER_RATIO * np.sqrt(np.max(np.sum((points[:, None] - points[None]) ** 2, axis=-1)))
+    push = -speed * ref_tangent_projection(separation_barrier_gradient(points, gap), normals)
+    g = ref_tangent_projection(ref_grasp_angle_gradients(points, normals).sum(axis=0), normals)
+    gg = float(np.sum(g * g))
+    return ref_cfgd(points, normals, speed) + (
+        push if gg <= 1e-24 else push - (np.sum(push * g) / gg) * g
+    )
+
+
+REF_FIELDS = (
+    (fields.cfgd_velocity, ref_cfgd),
+    (fields.pgd_velocity, ref_pgd),
+    (fields.m_contact_adjustment_velocity, ref_m_contact),
+)
+"""Each field under test and its numpy reference."""
+
+
+def ref_field(field: Callable) -> Callable:
+    """The reference of ``field``: :data:`REF_FIELDS`' entry, a SideField's on its field's
+    reference; a field of the tests' own is its own reference."""
+    if isinstance(field, SideField):
+        return lambda p, n, speed: ref_side_field(p, n, speed, field.field, field.opposition)
+    return next((ref for f, ref in REF_FIELDS if f is field), field)
+
+
 def ref_normal_force(force: np.ndarray, point: np.ndarray) -> np.ndarray:
     length = norm(point)
     inward = -dot(force, point)
@@ -115,7 +148,7 @@ def ref_rolling_velocity(
 
 def ref_adjusting_twists(d, pos, rot, force, reference_local, radius, field, p, hold_force):
     points, normals = d.points, d.normals
-    tangential = field(points, normals, p.adjust_speed)
+    tangential = ref_field(field)(points, normals, p.adjust_speed)
     peak = float(norm(tangential).max())
     if peak > p.adjust_speed_max:
         tangential *= p.adjust_speed_max / peak
@@ -169,7 +202,7 @@ def ref_side_field(points, normals, speed, field, opposition):
     centres, side_normals = ref_side_contacts(points, normals, opposition)
     if not np.all(norm(side_normals) > 0.0):
         return np.zeros_like(points, dtype=float)
-    side_velocity = field(centres, side_normals, speed)
+    side_velocity = ref_field(field)(centres, side_normals, speed)
     velocity = np.empty_like(points, dtype=float)
     for side, v in zip(opposition, side_velocity, strict=True):
         velocity[list(side)] = v
@@ -337,6 +370,57 @@ def test_virtual_fingers_are_the_numpy_ones(rng: np.random.Generator, opposition
         assert same(SideField(field, opposition)(points, normals, 0.003), expected)
 
 
+@pytest.mark.parametrize("opposition", [((0, 2), (1,)), ((0, 1), (2, 3))], ids=["2+1", "2+2"])
+def test_adjusting_on_virtual_fingers_is_the_numpy_one(rng: np.random.Generator, opposition):
+    """adjusting_twists on a SideField (its row form, no arrays between) against the numpy
+    reference of the field on arrays."""
+    m, p = 1 + max(max(side) for side in opposition), ReflexParams()
+    reference = np.tile([0.0, 0.0, 0.01], (m, 1))
+    for k in range(N_CASES):
+        d = decision(rng, m)
+        pos = np.array(d.point_rows) + 0.01 * rng.standard_normal((m, 3))
+        rot, force = rotations(rng, m), rng.uniform(0.0, 3.0, m)
+        field = SideField(FIELDS[k % 2], opposition)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            expected = ref_adjusting_twists(d, pos, rot, force, reference, 0.01, field, p, None)
+        got = policy.adjusting_twists(d, pos, rot, force, reference, 0.01, field, p)
+        assert same(got[0], expected[0])
+        assert (got[1] is None) == (expected[1] is None)
+        if got[1] is not None:
+            assert same(got[1], expected[1])
+
+
+@dataclass
+class ScaledField:
+    """A field of the tests' own, without a row form: ``factor`` times ``field``; unhashable (a
+    dataclass that is not frozen)."""
+
+    field: Callable[[np.ndarray, np.ndarray, float], np.ndarray]
+    factor: float
+
+    def __call__(self, points: np.ndarray, normals: np.ndarray, speed: float) -> np.ndarray:
+        return self.factor * self.field(points, normals, speed)
+
+
+def test_an_unhashable_field_is_called_on_arrays(rng: np.random.Generator) -> None:
+    """A field without a row form, hashable or not, is called on new arrays of the contacts,
+    directly and on the virtual fingers."""
+    field = ScaledField(ref_cfgd, 0.5)
+    with pytest.raises(TypeError):
+        hash(field)
+    p, m, opposition = ReflexParams(), 3, ((0, 2), (1,))
+    reference = np.tile([0.0, 0.0, 0.01], (m, 1))
+    for _ in range(N_CASES // 10):
+        d = decision(rng, m)
+        pos = np.array(d.point_rows) + 0.01 * rng.standard_normal((m, 3))
+        rot, force = rotations(rng, m), rng.uniform(0.0, 3.0, m)
+        for f in (field, SideField(field, opposition)):
+            with np.errstate(invalid="ignore", divide="ignore"):
+                expected = ref_adjusting_twists(d, pos, rot, force, reference, 0.01, f, p, None)
+            got = policy.adjusting_twists(d, pos, rot, force, reference, 0.01, f, p)
+            assert same(got[0], expected[0])
+
+
 def test_a_nan_in_the_field_is_not_scaled_as_by_numpys_max(rng: np.random.Generator) -> None:
     """numpy's max of the row lengths is NaN where any is (then nothing is capped); Python's max
     would drop a NaN that is not first and cap the other rows."""
@@ -392,7 +476,8 @@ def test_the_modes_mean_angle_is_numpys_mean(rng: np.random.Generator, m: int) -
 
 
 @pytest.fixture(scope="module")
-def closing_observations() -> list[dict[str, np.ndarray]]:
+def closing_and_adjusting_observations() -> list[dict[str, np.ndarray]]:
+    """The first 120 observations of a CFGD episode (Grasp-v0, seed 3): closing, then adjusting."""
     env = gym.make("ReflexEnvs/Grasp-v0")
     obs, _ = env.reset(seed=3)
     reflex = ReflexPolicy("cfgd")
@@ -404,13 +489,16 @@ def closing_observations() -> list[dict[str, np.ndarray]]:
     return history
 
 
-def test_the_fast_observation_path_acts_as_the_checked_one(closing_observations: list) -> None:
+def test_the_fast_observation_path_acts_as_the_checked_one(
+    closing_and_adjusting_observations: list,
+) -> None:
     """float32 observations (the fast path) and the same values as float64 lists or as a
     batch of one (the general check) give the same actions and modes, bit for bit."""
     fast, general, batched = ReflexPolicy("cfgd"), ReflexPolicy("cfgd"), ReflexPolicy("cfgd")
     hand = fast._hand(2)
-    assert hand.check.flat(closing_observations[0]) is not None
-    for obs in closing_observations:
+    assert hand.check.flat(closing_and_adjusting_observations[0]) is not None
+    modes = set()
+    for obs in closing_and_adjusting_observations:
         as_lists = {k: v.astype(float).tolist() for k, v in obs.items()}
         assert hand.check.flat(as_lists) is None
         action = fast.predict(obs)[0]
@@ -418,14 +506,16 @@ def test_the_fast_observation_path_acts_as_the_checked_one(closing_observations:
         one = {k: v[None] for k, v in obs.items()}
         assert action.tobytes() == batched.predict(one)[0][0].tobytes()
         assert fast.last_decisions == general.last_decisions == batched.last_decisions
+        modes.add(fast.last_decisions[0].mode)
+    assert modes == {Mode.CLOSING, Mode.ADJUSTING}
     assert pickle.loads(pickle.dumps(fast)).last_decisions == fast.last_decisions
 
 
 def test_the_fast_path_leaves_non_finite_and_odd_entries_to_the_check(
-    closing_observations: list,
+    closing_and_adjusting_observations: list,
 ) -> None:
     check = ReflexPolicy("cfgd")._hand(2).check
-    obs = closing_observations[0]
+    obs = closing_and_adjusting_observations[0]
     flat = check.flat(obs)
     assert flat.dtype == np.float64
     assert same(flat, np.concatenate([obs[k].astype(float).ravel() for k in check.shapes]))

@@ -17,10 +17,8 @@ import numpy as np
 
 from policies.reflex.fields import (
     Rows,
-    cfgd_rows,
     cfgd_velocity,
     m_contact_adjustment_velocity,
-    pgd_rows,
     pgd_velocity,
 )
 from reflex_envs.checks import check_choice
@@ -29,11 +27,9 @@ Field = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
 """``(points (m, 3) [m], normals (m, 3), V_a [m^2/s]) -> tangential velocities (m, 3) [m/s]``."""
 
 RowField = Callable[[Rows, Rows, float], list[list[float]]]
-"""A :data:`Field` on m rows of 3 Python floats, returning m lists."""
+"""A :data:`Field` on m rows of 3 Python floats, returning m lists: a field's ``rows``
+attribute, where it has one (:func:`field_rows`)."""
 
-FIELD_ROWS: dict[Field, RowField] = {cfgd_velocity: cfgd_rows, pgd_velocity: pgd_rows}
-"""The plain-float forms of the fields that have one (the same arithmetic), for the policy's
-per-step path."""
 
 METHODS = ("cfgd", "pgd", "vanilla")
 """Reflex methods: eq. (8), eq. (4), or none (closing, then the lift at once)."""
@@ -63,3 +59,13 @@ def adjustment_field(method: str, n_contacts: int, m_contact: str = "direct") ->
         raise ValueError(f"grasp adjustment needs at least 2 contacts, got {n_contacts}")
     fields = FIELDS if n_contacts == 2 else M_CONTACT_VARIANTS[m_contact]
     return fields[method]
+
+
+def field_rows(field: Field, points: Rows, normals: Rows, speed: float) -> list[list[float]]:
+    """``field``'s velocities [m/s] at m contact rows (points [m], normals; Python floats), as m
+    lists: the field's own row form ``field.rows`` where it has one (the same arithmetic, e.g.
+    :func:`~policies.reflex.fields.cfgd_rows`), else the field on new arrays of the rows."""
+    rows: RowField | None = getattr(field, "rows", None)
+    if rows is not None:
+        return rows(points, normals, speed)
+    return field(np.array(points), np.array(normals), speed).tolist()

@@ -86,6 +86,11 @@ def cfgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
     return _tangent_descent(cross_finger_gradient_rows(points, normals), normals, speed)
 
 
+pgd_velocity.rows = pgd_rows  # type: ignore[attr-defined]
+cfgd_velocity.rows = cfgd_rows  # type: ignore[attr-defined]
+# The row form travels with the field (policies.reflex.adjustment.field_rows reads it).
+
+
 def _tangent_descent(gradient: Rows, normals: Rows, speed: float) -> list[list[float]]:
     """-speed (I - n_i n_i^T) g_i [m/s] per row, as the numpy expression
     ``-speed * tangent_projection(g, n)``."""

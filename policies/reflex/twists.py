@@ -18,7 +18,7 @@ import math
 import mujoco
 import numpy as np
 
-from policies.reflex.adjustment import FIELD_ROWS, Field
+from policies.reflex.adjustment import Field, field_rows
 from policies.reflex.fields import reference_directions
 from policies.reflex.modes import ModeDecision, as_lists
 from policies.reflex.params import ReflexParams
@@ -212,11 +212,7 @@ def adjusting_twists(
     """
     p = params
     points, normals = decision.point_rows, decision.normal_rows
-    field_rows = FIELD_ROWS.get(field)
-    if field_rows is None:
-        rows = field(decision.points, decision.normals, p.adjust_speed).tolist()
-    else:
-        rows = field_rows(points, normals, p.adjust_speed)
+    rows = field_rows(field, points, normals, p.adjust_speed)
     lengths = [math.sqrt(dot3(v, v)) for v in rows]
     # numpy's max: NaN where any length is (Python's max would drop a NaN after the first)
     peak = math.nan if any(map(math.isnan, lengths)) else max(lengths)

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from policies.reflex.adjustment import FIELD_ROWS, Field
-from policies.reflex.fields import tangent_rows
+from policies.reflex.adjustment import Field, field_rows
+from policies.reflex.fields import Rows, tangent_rows
 from reflex_envs.envs.grasp_axis import Opposition
 from reflex_envs.geometry import grasp_angles
 from reflex_envs.geometry.vec3 import sum_rows
@@ -50,7 +50,7 @@ def side_contacts(
 
 
 def side_contact_rows(
-    points: list, normals: list, opposition: Opposition
+    points: Rows, normals: Rows, opposition: Opposition
 ) -> tuple[list[list[float]], list[list[float]]]:
     """:func:`side_contacts` on m rows of 3 Python floats, as two lists of two rows: the
     arithmetic of :func:`~reflex_envs.envs.grasp_axis.side_centre` (the mean of a side's
@@ -98,17 +98,16 @@ class SideField:
     opposition: Opposition
 
     def __call__(self, points: np.ndarray, normals: np.ndarray, speed: float) -> np.ndarray:
-        normal_rows = normals.tolist()
-        centres, side_normals = side_contact_rows(points.tolist(), normal_rows, self.opposition)
+        return np.array(self.rows(points.tolist(), normals.tolist(), speed))
+
+    def rows(self, points: Rows, normals: Rows, speed: float) -> list[list[float]]:
+        """The field on m rows of 3 Python floats (points [m], normals), as m lists [m/s]."""
+        centres, side_normals = side_contact_rows(points, normals, self.opposition)
         if not all(any(n) for n in side_normals):
-            return np.zeros_like(points, dtype=float)
-        field_rows = FIELD_ROWS.get(self.field)
-        if field_rows is None:
-            side_velocity = self.field(np.array(centres), np.array(side_normals), speed).tolist()
-        else:
-            side_velocity = field_rows(centres, side_normals, speed)
-        velocity = [None] * len(normal_rows)
+            return [[0.0, 0.0, 0.0] for _ in points]
+        side_velocity = field_rows(self.field, centres, side_normals, speed)
+        velocity = [None] * len(normals)
         for side, v in zip(self.opposition, side_velocity, strict=True):
             for i in side:
                 velocity[i] = v
-        return np.array(tangent_rows(velocity, normal_rows))
+        return tangent_rows(velocity, normals)
