@@ -30,10 +30,6 @@ from reflex_envs.geometry import (
 )
 from reflex_envs.geometry.vec3 import dot
 
-# Sums of three products are written inline, 0.0 + x * x + y * y + z * z (vec3.dot3's
-# arithmetic, numpy's row sum of 3 from +0.0): a helper call per row would cost about as
-# much as the sum on the per-step row forms.
-
 Array = np.ndarray
 Rows = Sequence[Sequence[float]]
 """m rows of 3 Python floats (lists or tuples), world frame."""

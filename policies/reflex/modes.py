@@ -20,10 +20,6 @@ from policies.reflex.params import ReflexParams
 from reflex_envs.geometry import grasp_angles
 from reflex_envs.geometry.vec3 import total
 
-# Sums of three products are written inline, 0.0 + x * x + y * y + z * z (vec3.dot3's
-# arithmetic, numpy's row sum of 3 from +0.0): a helper call per row would cost about as
-# much as the test of each sensed normal.
-
 
 class Mode(str, Enum):
     """What the controller does this step."""

@@ -7,8 +7,6 @@ dominates on two or three fingertips), operation for operation that of numpy exp
 :mod:`reflex_envs.geometry.vec3` and :mod:`policies.reflex.fields` (row sums in order from +0.0,
 as numpy sums a row of 3); numpy's einsum, arctan2 and matrix products are kept where their
 summation order is not a loop's. ``tests/test_reflex_bit_identity.py`` holds the numpy forms.
-Sums of three products are written inline, ``0.0 + x * x + y * y + z * z`` (vec3.dot3's
-arithmetic): a helper call would cost about as much as the sum on these per-step paths.
 """
 
 from __future__ import annotations

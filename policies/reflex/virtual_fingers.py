@@ -30,10 +30,6 @@ from reflex_envs.envs.grasp_axis import Opposition
 from reflex_envs.geometry import grasp_angles
 from reflex_envs.geometry.vec3 import sum_rows
 
-# Sums of three products are written inline, 0.0 + x * x + y * y + z * z (vec3.dot3's
-# arithmetic, numpy's row sum of 3 from +0.0): a helper call per row would cost about as
-# much as the sum on the per-step paths.
-
 Angles = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """``(points (m, 3) [m], normals (m, 3)) -> angles [rad]`` whose mean the lift criterion tests."""
 

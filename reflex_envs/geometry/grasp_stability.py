@@ -15,9 +15,7 @@ of two contacts that slide together on a smooth surface) with a zero gradient.
 
 The per-contact arithmetic runs on Python floats (numpy's per-call cost dominates on a few
 contacts), operation for operation that of the numpy expressions it replaced: row sums in order
-from +0.0 (as numpy sums a row of 3, and any column), np.arctan2 kept. Sums of three products
-are written inline, ``0.0 + x * x + y * y + z * z`` (vec3.dot3's arithmetic): a helper call
-would cost about as much as the sum.
+from +0.0 (as numpy sums a row of 3, and any column), np.arctan2 kept.
 """
 
 from __future__ import annotations

@@ -44,7 +44,8 @@ def divide(a: float, b: float) -> float:
 
 
 def dot3(a: Vec3, b: Vec3) -> float:
-    """a . b, as :func:`dot` of one row."""
+    """a . b, as :func:`dot` of one row. Per-row loops on the per-step paths may write this sum
+    out, ``0.0 + ax * bx + ay * by + az * bz`` (the same arithmetic), to save the call."""
     return 0.0 + a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
