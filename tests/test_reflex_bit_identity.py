@@ -29,7 +29,7 @@ from reflex_envs.geometry import (
     separation_barrier_gradient,
     stability_gradient,
 )
-from reflex_envs.geometry.vec3 import cross, dot, norm, sum_rows, total
+from reflex_envs.geometry.vec3 import cross, dot, mean_row, norm, sum_rows, total
 
 N_CASES = 300
 FIELDS = (fields.cfgd_velocity, fields.pgd_velocity, fields.m_contact_adjustment_velocity)
@@ -268,8 +268,10 @@ def test_the_sum_helpers_are_numpys_sums(rng: np.random.Generator) -> None:
         for _ in range(N_CASES // 10):
             x = vectors(rng, (m, 3))
             assert same(sum_rows(x.tolist()), x.sum(axis=0))
+            assert same(mean_row(x.tolist()), x.mean(axis=0))
             assert same(total(x[:, 0].tolist()), x[:, 0].sum())  # pairwise from m = 8 on
     assert same(sum_rows([(-0.0, -0.0, -0.0)] * 2), np.full((2, 3), -0.0).sum(axis=0))
+    assert same(mean_row([(-0.0, -0.0, -0.0)] * 2), np.full((2, 3), -0.0).mean(axis=0))
 
 
 @pytest.mark.parametrize("m", [2, 3, 4, 9])

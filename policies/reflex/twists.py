@@ -20,7 +20,7 @@ from policies.reflex.adjustment import Field, field_rows
 from policies.reflex.fields import reference_directions
 from policies.reflex.modes import ModeDecision, as_lists
 from policies.reflex.params import ReflexParams
-from reflex_envs.geometry.vec3 import dot3, sum_rows, total
+from reflex_envs.geometry.vec3 import dot3, mean_row, sum_rows, total
 
 __all__ = [
     "adjusting_twists",
@@ -150,9 +150,7 @@ def closing_twists(
     pos = as_lists(fingertip_pos)
     touching, touched = decision.touching_flags, decision.touched_flags
     hold = holding_speeds(as_lists(force), params, hold_force) if any(touching) else None
-    m = len(pos)
-    cx, cy, cz = sum_rows(pos)
-    cx, cy, cz = cx / m, cy / m, cz / m
+    cx, cy, cz = mean_row(pos)
     speed, reclose = params.closing_speed, params.reclosing_speed
     linear = []
     for i, ((x, y, z), (nx, ny, nz)) in enumerate(zip(pos, decision.normal_rows, strict=True)):

@@ -28,7 +28,7 @@ from policies.reflex.adjustment import Field, field_rows
 from policies.reflex.fields import Rows, tangent_rows
 from reflex_envs.envs.grasp_axis import Opposition
 from reflex_envs.geometry import grasp_angles
-from reflex_envs.geometry.vec3 import sum_rows
+from reflex_envs.geometry.vec3 import mean_row, sum_rows
 
 Angles = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """``(points (m, 3) [m], normals (m, 3)) -> angles [rad]`` whose mean the lift criterion tests."""
@@ -60,7 +60,7 @@ def side_contact_rows(
         if len(side) == 1:
             centres.append(list(points[side[0]]))
         else:
-            centres.append([c / len(side) for c in sum_rows([points[i] for i in side])])
+            centres.append(mean_row([points[i] for i in side]))
         sx, sy, sz = sum_rows([unit[i] for i in side])
         length = math.sqrt(0.0 + sx * sx + sy * sy + sz * sz)
         big = length > 1e-12

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from reflex_envs.geometry.vec3 import Vec3, sum_rows
+from reflex_envs.geometry.vec3 import Vec3, mean_row
 
 Array = np.ndarray
 
@@ -33,9 +33,7 @@ _MIN_LEVER = 1e-12  # [m] below this |cbar - c_i| the angle is undefined
 
 def _levers(points: list) -> list[tuple[float, float, float]]:
     """cbar - c_i for each contact [m], m rows of 3 (Python floats)."""
-    m = len(points)
-    cx, cy, cz = sum_rows(points)
-    cx, cy, cz = cx / m, cy / m, cz / m
+    cx, cy, cz = mean_row(points)
     return [(cx - x, cy - y, cz - z) for x, y, z in points]
 
 

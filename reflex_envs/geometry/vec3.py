@@ -70,3 +70,11 @@ def sum_rows(rows: Sequence[Vec3]) -> list[float]:
         y += b
         z += c
     return [x, y, z]
+
+
+def mean_row(rows: Sequence[Vec3]) -> list[float]:
+    """The mean of m rows of 3, as numpy's ``mean(axis=0)`` of an (m, 3) array (the column sums
+    of :func:`sum_rows`, each divided by m)."""
+    m = len(rows)
+    x, y, z = sum_rows(rows)
+    return [x / m, y / m, z / m]
