@@ -335,6 +335,14 @@ def test_adjusting_twists_are_the_numpy_ones(
         assert got[2] == expected[2]
 
 
+def test_the_normal_force_of_negative_zero_products_is_numpys() -> None:
+    """Products of -0.0 only: numpy's row sum from +0.0 gives -(+0.0) / |p| = -0.0."""
+    force, point = np.array([[-0.0, 0.0, -0.0]]), np.array([[1.0, -2.0, 3.0]])
+    expected = ref_normal_force(force, point)
+    assert np.signbit(expected[0]) and expected[0] == 0.0
+    assert same(policy.normal_force(force, point), expected)
+
+
 def test_rolling_velocity_is_the_numpy_one(rng: np.random.Generator) -> None:
     for m in (2, 3, 4, 9):
         for _ in range(N_CASES):

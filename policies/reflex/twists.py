@@ -54,7 +54,10 @@ def normal_force(force: np.ndarray | list, point: np.ndarray | list) -> np.ndarr
 
 def normal_forces(force: list, point: list) -> list[float]:
     """:func:`normal_force` on m rows of 3 Python floats, as a list (the arithmetic of
-    ``-dot(force, point) / norm(point)``, numpy's row sums from +0.0)."""
+    ``-dot(force, point) / norm(point)``, numpy's row sums from +0.0, so -0.0 where the three
+    products are -0.0; :func:`reflex_envs.sensors.reading.normal_force_rows` sums without the
+    +0.0 and gives +0.0 there, and no sign fix on its results tells that zero from one of an
+    underflow)."""
     out = []
     for (fx, fy, fz), (px, py, pz) in zip(force, point, strict=True):
         length = math.sqrt(0.0 + px * px + py * py + pz * pz)
