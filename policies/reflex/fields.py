@@ -30,10 +30,6 @@ from reflex_envs.geometry import (
 )
 from reflex_envs.geometry.vec3 import dot
 
-# Sums of three products are written inline, 0.0 + x * x + y * y + z * z (vec3.dot3's
-# arithmetic, numpy's row sum of 3 from +0.0): a helper call per row would cost about as
-# much as the sum on the per-step row forms.
-
 Array = np.ndarray
 Rows = Sequence[Sequence[float]]
 """m rows of 3 Python floats (lists or tuples), world frame."""
@@ -84,6 +80,11 @@ def pgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
 def cfgd_rows(points: Rows, normals: Rows, speed: float) -> list[list[float]]:
     """:func:`cfgd_velocity` on m rows of 3 Python floats (unchecked), as m lists [m/s]."""
     return _tangent_descent(cross_finger_gradient_rows(points, normals), normals, speed)
+
+
+pgd_velocity.rows = pgd_rows  # type: ignore[attr-defined]
+cfgd_velocity.rows = cfgd_rows  # type: ignore[attr-defined]
+# The row form travels with the field (policies.reflex.adjustment.field_rows reads it).
 
 
 def _tangent_descent(gradient: Rows, normals: Rows, speed: float) -> list[list[float]]:

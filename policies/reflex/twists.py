@@ -7,8 +7,6 @@ dominates on two or three fingertips), operation for operation that of numpy exp
 :mod:`reflex_envs.geometry.vec3` and :mod:`policies.reflex.fields` (row sums in order from +0.0,
 as numpy sums a row of 3); numpy's einsum, arctan2 and matrix products are kept where their
 summation order is not a loop's. ``tests/test_reflex_bit_identity.py`` holds the numpy forms.
-Sums of three products are written inline, ``0.0 + x * x + y * y + z * z`` (vec3.dot3's
-arithmetic): a helper call would cost about as much as the sum on these per-step paths.
 """
 
 from __future__ import annotations
@@ -18,11 +16,11 @@ import math
 import mujoco
 import numpy as np
 
-from policies.reflex.adjustment import FIELD_ROWS, Field
+from policies.reflex.adjustment import Field, field_rows
 from policies.reflex.fields import reference_directions
 from policies.reflex.modes import ModeDecision, as_lists
 from policies.reflex.params import ReflexParams
-from reflex_envs.geometry.vec3 import dot3, sum_rows, total
+from reflex_envs.geometry.vec3 import dot3, mean_row, sum_rows, total
 
 __all__ = [
     "adjusting_twists",
@@ -56,7 +54,10 @@ def normal_force(force: np.ndarray | list, point: np.ndarray | list) -> np.ndarr
 
 def normal_forces(force: list, point: list) -> list[float]:
     """:func:`normal_force` on m rows of 3 Python floats, as a list (the arithmetic of
-    ``-dot(force, point) / norm(point)``, numpy's row sums from +0.0)."""
+    ``-dot(force, point) / norm(point)``, numpy's row sums from +0.0, so -0.0 where the three
+    products are -0.0; :func:`reflex_envs.sensors.reading.normal_force_rows` sums without the
+    +0.0 and gives +0.0 there, and no sign fix on its results tells that zero from one of an
+    underflow)."""
     out = []
     for (fx, fy, fz), (px, py, pz) in zip(force, point, strict=True):
         length = math.sqrt(0.0 + px * px + py * py + pz * pz)
@@ -152,9 +153,7 @@ def closing_twists(
     pos = as_lists(fingertip_pos)
     touching, touched = decision.touching_flags, decision.touched_flags
     hold = holding_speeds(as_lists(force), params, hold_force) if any(touching) else None
-    m = len(pos)
-    cx, cy, cz = sum_rows(pos)
-    cx, cy, cz = cx / m, cy / m, cz / m
+    cx, cy, cz = mean_row(pos)
     speed, reclose = params.closing_speed, params.reclosing_speed
     linear = []
     for i, ((x, y, z), (nx, ny, nz)) in enumerate(zip(pos, decision.normal_rows, strict=True)):
@@ -212,11 +211,7 @@ def adjusting_twists(
     """
     p = params
     points, normals = decision.point_rows, decision.normal_rows
-    field_rows = FIELD_ROWS.get(field)
-    if field_rows is None:
-        rows = field(decision.points, decision.normals, p.adjust_speed).tolist()
-    else:
-        rows = field_rows(points, normals, p.adjust_speed)
+    rows = field_rows(field, points, normals, p.adjust_speed)
     lengths = [math.sqrt(dot3(v, v)) for v in rows]
     # numpy's max: NaN where any length is (Python's max would drop a NaN after the first)
     peak = math.nan if any(map(math.isnan, lengths)) else max(lengths)

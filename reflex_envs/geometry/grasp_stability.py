@@ -15,9 +15,7 @@ of two contacts that slide together on a smooth surface) with a zero gradient.
 
 The per-contact arithmetic runs on Python floats (numpy's per-call cost dominates on a few
 contacts), operation for operation that of the numpy expressions it replaced: row sums in order
-from +0.0 (as numpy sums a row of 3, and any column), np.arctan2 kept. Sums of three products
-are written inline, ``0.0 + x * x + y * y + z * z`` (vec3.dot3's arithmetic): a helper call
-would cost about as much as the sum.
+from +0.0 (as numpy sums a row of 3, and any column), np.arctan2 kept.
 """
 
 from __future__ import annotations
@@ -26,7 +24,7 @@ import math
 
 import numpy as np
 
-from reflex_envs.geometry.vec3 import Vec3, sum_rows
+from reflex_envs.geometry.vec3 import Vec3, mean_row
 
 Array = np.ndarray
 
@@ -35,9 +33,7 @@ _MIN_LEVER = 1e-12  # [m] below this |cbar - c_i| the angle is undefined
 
 def _levers(points: list) -> list[tuple[float, float, float]]:
     """cbar - c_i for each contact [m], m rows of 3 (Python floats)."""
-    m = len(points)
-    cx, cy, cz = sum_rows(points)
-    cx, cy, cz = cx / m, cy / m, cz / m
+    cx, cy, cz = mean_row(points)
     return [(cx - x, cy - y, cz - z) for x, y, z in points]
 
 

@@ -44,7 +44,8 @@ def divide(a: float, b: float) -> float:
 
 
 def dot3(a: Vec3, b: Vec3) -> float:
-    """a . b, as :func:`dot` of one row."""
+    """a . b, as :func:`dot` of one row. Per-row loops on the per-step paths may write this sum
+    out, ``0.0 + ax * bx + ay * by + az * bz`` (the same arithmetic), to save the call."""
     return 0.0 + a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
@@ -69,3 +70,11 @@ def sum_rows(rows: Sequence[Vec3]) -> list[float]:
         y += b
         z += c
     return [x, y, z]
+
+
+def mean_row(rows: Sequence[Vec3]) -> list[float]:
+    """The mean of m rows of 3, as numpy's ``mean(axis=0)`` of an (m, 3) array (the column sums
+    of :func:`sum_rows`, each divided by m)."""
+    m = len(rows)
+    x, y, z = sum_rows(rows)
+    return [x / m, y / m, z / m]
