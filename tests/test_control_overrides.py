@@ -5,7 +5,7 @@ buffers of any layout are filled."""
 from __future__ import annotations
 
 import inspect
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import ModuleType
 
 import numpy as np
@@ -53,17 +53,27 @@ def doubled(residual: Residual) -> Residual:
     return Residual(2.0 * residual.A, 2.0 * residual.b)
 
 
+def first_row(residual: Residual) -> Residual:
+    """The first row alone: a residual of another row count than the shipped task's."""
+    return Residual(residual.A[:1].copy(), residual.b[:1].copy())
+
+
 def tightened(constraint: Constraint) -> Constraint:
     """A hundredth of the bounds: the boxes then bind at Q_PALM_DOWN (the position box as well)."""
     G, lower, upper, soft = constraint
     return Constraint(G, 0.01 * lower, 0.01 * upper, soft)
 
 
-class Doubled:
-    """Mixed in before a shipped task: its own residual, twice the shipped one."""
+def overriding_residual(shipped: type, transform: Callable[[Residual], Residual]) -> type:
+    """A subclass of a shipped task whose own ``compute_residual`` is ``transform`` of the
+    shipped one (and that overrides nothing else)."""
 
-    def compute_residual(self, kinematics: Kinematics) -> Residual:
-        return doubled(super().compute_residual(kinematics))
+    def compute_residual(self: Task, kinematics: Kinematics) -> Residual:
+        return transform(super(cls, self).compute_residual(kinematics))
+
+    name = f"{transform.__name__.title().replace('_', '')}{shipped.__name__}"
+    cls = type(name, (shipped,), {"compute_residual": compute_residual})
+    return cls
 
 
 class Tightened:
@@ -73,17 +83,18 @@ class Tightened:
         return tightened(super().compute_constraint(kinematics))
 
 
-class EvaluatedTask(Task):
-    """No shipped task (so always evaluated): ``doubled`` of ``inner``'s residual."""
+class TransformedTask(Task):
+    """No shipped task (so always evaluated): ``transform`` of ``inner``'s residual."""
 
-    def __init__(self, inner: Task):
+    def __init__(self, inner: Task, transform: Callable[[Residual], Residual]):
         self.inner = inner
+        self.transform = transform
 
     def compute_residual(self, kinematics: Kinematics) -> Residual:
-        return doubled(self.inner.compute_residual(kinematics))
+        return self.transform(self.inner.compute_residual(kinematics))
 
 
-class EvaluatedLimit(Limit):
+class TightenedLimit(Limit):
     """No shipped limit (so always evaluated): ``tightened`` of ``inner``'s rows or box."""
 
     def __init__(self, inner: Limit):
@@ -163,13 +174,16 @@ def _targeted(task: Task) -> Task:
     return task
 
 
+@pytest.mark.parametrize("transform", [doubled, first_row], ids=lambda f: f.__name__)
 @pytest.mark.parametrize("shipped", list(SHIPPED_TASKS), ids=lambda c: c.__name__)
-def test_an_overridden_task_residual_is_the_one_solved(shipped: type) -> None:
+def test_an_overridden_task_residual_is_the_one_solved(
+    shipped: type, transform: Callable[[Residual], Residual]
+) -> None:
     """A subclass of a shipped task that overrides ``compute_residual`` solves the problem of
-    its own residual, not of the shipped fast path."""
+    its own residual (of its own row count too), not of the shipped fast path."""
     make = SHIPPED_TASKS[shipped]
-    override = _targeted(make(type(f"Doubled{shipped.__name__}", (Doubled, shipped), {})))
-    reference = EvaluatedTask(_targeted(make(shipped)))
+    override = _targeted(make(overriding_residual(shipped, transform)))
+    reference = TransformedTask(_targeted(make(shipped)), transform)
     plain = _targeted(make(shipped))
     built = [
         problem_bytes(fingertip_qp(MujocoKinematics(MODEL), [task]), Q_PALM_DOWN)
@@ -185,12 +199,57 @@ def test_an_overridden_limit_constraint_is_the_one_solved(shipped: type) -> None
     make = SHIPPED_LIMITS[shipped]
     others = [limit for limit in default_limits(ROBOT) if type(limit) is not shipped]
     override = make(type(f"Tightened{shipped.__name__}", (Tightened, shipped), {}))
-    reference = EvaluatedLimit(make(shipped))
+    reference = TightenedLimit(make(shipped))
     built = [
         problem_bytes(fingertip_qp(MujocoKinematics(MODEL), [], [*others, limit]), Q_PALM_DOWN)
         for limit in (override, reference, make(shipped))
     ]
     assert built[0] == built[1] != built[2]
+
+
+class OneRowPosture(PostureTask):
+    """Claims one row but keeps the shipped nv-row residual."""
+
+    def residual_size(self, nv: int) -> int:
+        return 1
+
+
+class OneRowLimit(Limit):
+    """Announces one row but computes two (the default write_rows copies them)."""
+
+    def row_layout(self) -> tuple[int, bool]:
+        return 1, False
+
+    def compute_constraint(self, kinematics: Kinematics) -> Constraint:
+        return Constraint(np.zeros((2, kinematics.nv)), np.full(2, -1.0), np.full(2, np.inf))
+
+
+class NoBox(Limit):
+    """Announces a written box but computes one of a joint fewer (the default write_box
+    copies it)."""
+
+    writes_box = True
+
+    def compute_constraint(self, kinematics: Kinematics) -> Constraint:
+        return Constraint(None, np.full(kinematics.nv - 1, -1.0), np.full(kinematics.nv - 1, 1.0))
+
+
+@pytest.mark.parametrize(
+    ("task", "limit", "message"),
+    [
+        (OneRowPosture(), None, r"OneRowPosture.compute_residual gave A \(15, 15\)"),
+        (PostureTask(), OneRowLimit(), r"OneRowLimit.compute_constraint gave rows of shapes"),
+        (PostureTask(), NoBox(), r"NoBox.compute_constraint gave no box"),
+    ],
+    ids=["task", "rows", "box"],
+)
+def test_written_rows_of_another_shape_than_announced_are_refused(
+    task: Task, limit: Limit | None, message: str
+) -> None:
+    """The default ``write_*`` of a task or limit whose announced rows differ from what its
+    ``compute_*`` gives raise a ValueError naming it (never a silent broadcast)."""
+    with pytest.raises(ValueError, match=message):
+        ReflexQP(MujocoKinematics(MODEL), [task], [] if limit is None else [limit])
 
 
 def test_a_site_task_of_two_rows_tracks_them() -> None:
@@ -265,3 +324,36 @@ def test_a_computed_soft_row_is_checked_at_every_evaluation() -> None:
     qp = ReflexQP(kinematics, [PostureTask(1e-3)], [LaterBoundedSoftLimit()])  # first: fine
     with pytest.raises(ValueError, match="soft rows must be lower bounds only"):
         qp.build(Q_PALM_DOWN)
+
+
+@pytest.mark.parametrize("limits", [[], ["velocity"]], ids=["none", "box"])
+def test_a_qp_without_row_limits_solves(limits: list[str]) -> None:
+    boxes = [JointVelocityLimit.from_robot(ROBOT) for _ in limits]
+    task = LinearVelocityTask("fingertip1")
+    task.set_target([0.01, 0.0, 0.0])
+    result = ReflexQP(MujocoKinematics(MODEL), [task, PostureTask()], boxes).solve(Q_PALM_DOWN)
+    assert result.success and result.slack == 0.0 and np.abs(result.qdot).max() > 0.0
+
+
+class HalvedJacobian(LinearVelocityTask):
+    """Its own Jacobian: half the site's."""
+
+    def compute_jacobian(self, kinematics: Kinematics) -> np.ndarray:
+        return 0.5 * super().compute_jacobian(kinematics)
+
+
+def halved_jacobian(residual: Residual) -> Residual:
+    return Residual(0.5 * residual.A, residual.b)
+
+
+def test_an_overridden_site_jacobian_is_the_one_solved() -> None:
+    """A site task that overrides ``compute_jacobian`` alone is written in place with its own
+    Jacobian, not the one the kinematics writes."""
+    assert HalvedJacobian.writes_in_place and not HalvedJacobian.writes_jacobian
+    override = _targeted(HalvedJacobian("fingertip1"))
+    shipped = _targeted(LinearVelocityTask("fingertip1"))
+    built = [
+        problem_bytes(fingertip_qp(MujocoKinematics(MODEL), [task]), Q_PALM_DOWN)
+        for task in (override, TransformedTask(shipped, halved_jacobian), shipped)
+    ]
+    assert built[0] == built[1] != built[2]

@@ -100,6 +100,12 @@ class QPResult:
         return self.status == SOLVED
 
 
+def _row_slices(sizes: Sequence[int]) -> list[slice]:
+    """The consecutive row ranges of blocks of ``sizes`` rows stacked in order."""
+    stops = np.cumsum(sizes, dtype=int).tolist()
+    return [slice(start, stop) for start, stop in zip([0, *stops][:-1], stops, strict=True)]
+
+
 class _Buffers:
     """Preallocated problem arrays for one row layout ((size, soft) per row constraint).
 
@@ -123,10 +129,9 @@ class _Buffers:
         self.x_lower_joints, self.x_upper_joints = self.x_lower[:nv], self.x_upper[:nv]
         self.box_work = (np.zeros(nv), np.zeros(nv))
         """Work arrays for each written box after the first."""
-        stops = np.cumsum([size for size, _ in layout], dtype=int)
         self.rows = [
-            (self.G[start:stop, :nv], self.row_lower[start:stop], self.row_upper[start:stop])
-            for start, stop in zip((0, *stops[:-1]), stops, strict=True)
+            (self.G[rows, :nv], self.row_lower[rows], self.row_upper[rows])
+            for rows in _row_slices([size for size, _ in layout])
         ]
 
     def is_finite(self) -> bool:
@@ -141,11 +146,7 @@ class _Stack:
     def __init__(self, nv: int, sizes: tuple[int, ...]):
         self.A, self.b = np.zeros((sum(sizes), nv)), np.zeros(sum(sizes))
         self.A_T = self.A.T
-        stops = np.cumsum(sizes, dtype=int)
-        self.tasks = [
-            (self.A[start:stop], self.b[start:stop])
-            for start, stop in zip((0, *stops[:-1]), stops, strict=True)
-        ]
+        self.tasks = [(self.A[rows], self.b[rows]) for rows in _row_slices(sizes)]
         self.filled = [i for i, size in enumerate(sizes) if size]
         """Indices of the tasks with rows (a switched-off task writes nothing)."""
         self.gram, self.moment = np.zeros((nv, nv)), np.zeros(nv)
@@ -322,10 +323,11 @@ class ReflexQP:
         rows: list[Limit | Constraint] = []
         layout: list[tuple[int, bool]] = []
         for limit in self.limits:
-            if limit.writes_box:
+            in_place = limit.writes_in_place
+            if in_place and limit.writes_box:
                 boxes.append(limit)
                 continue
-            row_layout = limit.row_layout()
+            row_layout = limit.row_layout() if in_place else None
             if row_layout is None:
                 constraint = limit.compute_constraint(kinematics)
                 if constraint.G is None:
@@ -353,7 +355,8 @@ class ReflexQP:
     def _stack_for(self, kinematics: Kinematics) -> _Stack:
         """The tasks' residuals, written into the stack for their row counts."""
         nv = kinematics.nv
-        sizes = tuple([task.residual_size(nv) for task in self.tasks])
+        sizes = tuple([task.residual_size(nv) if task.writes_in_place else None
+                       for task in self.tasks])  # fmt: skip
         residuals = None
         if None in sizes:  # a task that tells its rows only by evaluating it
             residuals = [task.compute_residual(kinematics) for task in self.tasks]
@@ -383,10 +386,9 @@ class ReflexQP:
         if n_slack:
             b.P[nv, nv] = self.slack_weight
             b.c[nv] = self.slack_weight
-            start = 0
-            for size, soft in layout:
-                b.G[start : start + size, nv] = float(soft)
-                start += size
+            for rows, (_, soft) in zip(_row_slices([size for size, _ in layout]), layout,
+                                       strict=True):  # fmt: skip
+                b.G[rows, nv] = float(soft)
         self._buffers = b
         self._piqp = None
         return b

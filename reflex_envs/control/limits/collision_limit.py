@@ -47,10 +47,6 @@ class CollisionLimit(Limit):
         self._upper = np.full(len(self.pairs), np.inf)
         self._distance = np.zeros(len(self.pairs))
         """Work buffer: the pairs' signed distances [m]."""
-        self._own_constraint = (
-            type(self).compute_constraint is not CollisionLimit.compute_constraint
-        )
-        """Whether a subclass gives its own rows (then the QP evaluates them, never writes)."""
 
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
         k = len(self.pairs)
@@ -58,8 +54,8 @@ class CollisionLimit(Limit):
         self.write_rows(kinematics, G, lower, np.empty(k))
         return Constraint(G, lower, self._upper, self.soft)
 
-    def row_layout(self) -> tuple[int, bool] | None:
-        return None if self._own_constraint else (len(self.pairs), self.soft)
+    def row_layout(self) -> tuple[int, bool]:
+        return len(self.pairs), self.soft
 
     def write_rows(
         self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray, upper: np.ndarray

@@ -22,6 +22,8 @@ class JointPositionLimit(Limit):
         horizon: Planning horizon H [s], > 0.
     """
 
+    writes_box = True
+
     def __init__(self, q_min: np.ndarray, q_max: np.ndarray, horizon: float):
         lower = np.array(q_min, dtype=float)
         upper = np.array(q_max, dtype=float)
@@ -32,7 +34,6 @@ class JointPositionLimit(Limit):
         self.q_min = lower
         self.q_max = upper
         self.horizon = check_horizon(horizon)
-        self.writes_box = type(self).compute_constraint is JointPositionLimit.compute_constraint
 
     @classmethod
     def from_robot(cls, robot: RobotInfo, horizon: float) -> JointPositionLimit:

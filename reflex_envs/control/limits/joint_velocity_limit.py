@@ -17,6 +17,8 @@ class JointVelocityLimit(Limit):
         v_min: Lower joint velocities [rad/s], shape (nv,), < 0; default ``-v_max``.
     """
 
+    writes_box = True
+
     def __init__(self, v_max: np.ndarray, v_min: np.ndarray | None = None):
         upper = np.array(v_max, dtype=float)
         lower = -upper if v_min is None else np.array(v_min, dtype=float)
@@ -28,7 +30,6 @@ class JointVelocityLimit(Limit):
             raise ValueError("joint velocity limits need v_min < 0 < v_max (holding still)")
         self.v_min = lower
         self.v_max = upper
-        self.writes_box = type(self).compute_constraint is JointVelocityLimit.compute_constraint
 
     @classmethod
     def from_robot(cls, robot: RobotInfo) -> JointVelocityLimit:

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import abc
-from typing import NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from reflex_envs.control.in_place import writes_in_place
 from reflex_envs.control.kinematics.interface import Kinematics
 
 
@@ -41,13 +42,24 @@ class Limit(abc.ABC):
     Rows whose layout is known ahead (:meth:`row_layout`) are written straight into the QP's
     row buffers (:meth:`write_rows`), boxes of limits with :attr:`writes_box` into its box
     buffers (:meth:`write_box`); any other limit is evaluated and copied there. A subclass of a
-    shipped limit that overrides :meth:`compute_constraint` alone is evaluated (the shipped
-    limits then report no layout and no written box), so its override takes effect.
+    shipped limit that overrides :meth:`compute_constraint` alone is evaluated
+    (:attr:`writes_in_place` is then False), so its override takes effect.
     """
 
     writes_box: bool = False
     """Whether this limit is a box that :meth:`write_box` writes in place; the QP reads it every
-    step, and with it True never calls :meth:`compute_constraint`."""
+    step (where :attr:`writes_in_place`), and with it True never calls
+    :meth:`compute_constraint`."""
+
+    writes_in_place: ClassVar[bool] = False
+    """Whether the QP may use :attr:`writes_box`, :meth:`row_layout` and the ``write_*``
+    methods: set per class, True unless a subclass overrides :meth:`compute_constraint` below
+    the class that defines them (then the QP evaluates the limit)."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        writers = ("writes_box", "row_layout", "write_box", "write_rows")
+        cls.writes_in_place = writes_in_place(cls, "compute_constraint", writers, Limit)
 
     @abc.abstractmethod
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
@@ -62,12 +74,27 @@ class Limit(abc.ABC):
 
     def write_box(self, kinematics: Kinematics, lower: np.ndarray, upper: np.ndarray) -> None:
         """:meth:`compute_constraint`'s box written into ``lower`` and ``upper`` (nv,); the QP
-        calls it each step for a limit with :attr:`writes_box`."""
-        _, lower[...], upper[...], _ = self.compute_constraint(kinematics)
+        calls it each step for a limit with :attr:`writes_box`. The default copies
+        :meth:`compute_constraint`'s box; a ValueError if it is no box of that shape."""
+        G, box_lower, box_upper, _ = self.compute_constraint(kinematics)
+        shapes = (np.shape(box_lower), np.shape(box_upper))
+        if G is not None or shapes != (lower.shape, upper.shape):
+            raise ValueError(
+                f"{type(self).__name__}.compute_constraint gave no box of shape {lower.shape}"
+            )
+        lower[...], upper[...] = box_lower, box_upper
 
     def write_rows(
         self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray, upper: np.ndarray
     ) -> None:
         """:meth:`compute_constraint`'s rows written into ``G`` (rows, nv) and the bounds (rows,);
-        the QP calls it each step for a limit with a :meth:`row_layout`."""
-        G[...], lower[...], upper[...], _ = self.compute_constraint(kinematics)
+        the QP calls it each step for a limit with a :meth:`row_layout`. The default copies
+        :meth:`compute_constraint`'s rows; a ValueError if their shapes differ."""
+        rows_G, rows_lower, rows_upper, _ = self.compute_constraint(kinematics)
+        shapes = tuple(np.shape(a) for a in (rows_G, rows_lower, rows_upper))
+        if rows_G is None or shapes != (G.shape, lower.shape, upper.shape):
+            raise ValueError(
+                f"{type(self).__name__}.compute_constraint gave rows of shapes {shapes}, but its "
+                f"row_layout needs {G.shape}, {lower.shape} and {upper.shape}"
+            )
+        G[...], lower[...], upper[...] = rows_G, rows_lower, rows_upper

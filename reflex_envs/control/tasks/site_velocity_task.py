@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import lru_cache
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from reflex_envs.control.in_place import writes_in_place
 from reflex_envs.control.kinematics.interface import Kinematics, write_site_jacobian
 from reflex_envs.control.tasks.task import Residual, Task, check_weight
 
@@ -36,13 +37,17 @@ class SiteVelocityTask(Task):
     rows: slice
     """Rows of the world-aligned site Jacobian [linear; angular] that this task tracks."""
 
+    writes_jacobian: ClassVar[bool] = True
+    """Whether :meth:`write_residual` has the kinematics write the Jacobian in place: set per
+    class, False where a subclass overrides :meth:`compute_jacobian` (then it is called)."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.writes_jacobian = writes_in_place(cls, "compute_jacobian", ("write_residual",), Task)
+
     def __init__(self, site: str, weight: float = 1.0):
         self.site = site
         self._weight = check_weight(weight)
-        self._own_jacobian = type(self).compute_jacobian is not SiteVelocityTask.compute_jacobian
-        """Whether a subclass gives its own Jacobian (else the kinematics writes it in place)."""
-        self._own_residual = type(self).compute_residual is not SiteVelocityTask.compute_residual
-        """Whether a subclass gives its own residual (then the QP evaluates it, never writes)."""
         self._size = len(range(6)[self.rows])
         """Rows of the residual while switched on (those of ``rows``)."""
         self._target_world = np.zeros(self._size)
@@ -83,18 +88,16 @@ class SiteVelocityTask(Task):
         self.write_residual(kinematics, A, b)
         return Residual(A, b)
 
-    def residual_size(self, nv: int) -> int | None:
-        if self._own_residual:
-            return None
+    def residual_size(self, nv: int) -> int:
         return 0 if self._weight == 0.0 else self._size
 
     def write_residual(self, kinematics: Kinematics, A: np.ndarray, b: np.ndarray) -> None:
         if self._weight == 0.0:
             return
-        if self._own_jacobian:
-            A[...] = self.compute_jacobian(kinematics)
-        else:
+        if self.writes_jacobian:
             write_site_jacobian(kinematics, self.site, self.rows, A)
+        else:
+            A[...] = self.compute_jacobian(kinematics)
         if self._weight == 1.0:  # unweighted: the same numbers without two products
             b[:] = self._target_world
             return
