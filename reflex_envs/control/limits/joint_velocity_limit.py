@@ -17,8 +17,6 @@ class JointVelocityLimit(Limit):
         v_min: Lower joint velocities [rad/s], shape (nv,), < 0; default ``-v_max``.
     """
 
-    writes_box = True
-
     def __init__(self, v_max: np.ndarray, v_min: np.ndarray | None = None):
         upper = np.array(v_max, dtype=float)
         lower = -upper if v_min is None else np.array(v_min, dtype=float)
@@ -40,8 +38,3 @@ class JointVelocityLimit(Limit):
         if self.v_max.shape != (kinematics.nv,):
             raise ValueError(f"{self.v_max.size} velocity limits for {kinematics.nv} joints")
         return Constraint(None, self.v_min, self.v_max)
-
-    def write_box(self, kinematics: Kinematics, lower: np.ndarray, upper: np.ndarray) -> None:
-        if self.v_max.shape != (kinematics.nv,):
-            raise ValueError(f"{self.v_max.size} velocity limits for {kinematics.nv} joints")
-        lower[:], upper[:] = self.v_min, self.v_max
