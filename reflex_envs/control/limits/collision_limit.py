@@ -45,13 +45,11 @@ class CollisionLimit(Limit):
         self.min_distance = float(min_distance)
         self.soft = soft
         self._upper = np.full(len(self.pairs), np.inf)
-        self._distance = np.zeros(len(self.pairs))
-        """Work buffer: the pairs' signed distances [m]."""
 
     def compute_constraint(self, kinematics: Kinematics) -> Constraint:
         k = len(self.pairs)
         G, lower = np.empty((k, kinematics.nv)), np.empty(k)
-        self.write_rows(kinematics, G, lower, np.empty(k))
+        self._write_lower(kinematics, G, lower)
         return Constraint(G, lower, self._upper, self.soft)
 
     def row_layout(self) -> tuple[int, bool]:
@@ -60,7 +58,11 @@ class CollisionLimit(Limit):
     def write_rows(
         self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray, upper: np.ndarray
     ) -> None:
-        write_distances(kinematics, self.pairs, self._distance, G)
-        np.divide(np.subtract(self.min_distance, self._distance, out=lower), self.horizon,
-                  out=lower)  # fmt: skip
+        self._write_lower(kinematics, G, lower)
         upper[:] = self._upper
+
+    def _write_lower(self, kinematics: Kinematics, G: np.ndarray, lower: np.ndarray) -> None:
+        """The rows into ``G`` (k, nv) and their lower bounds into ``lower``, C-contiguous
+        (k,), which first receives the signed distances [m]."""
+        write_distances(kinematics, self.pairs, lower, G)
+        np.divide(np.subtract(self.min_distance, lower, out=lower), self.horizon, out=lower)
