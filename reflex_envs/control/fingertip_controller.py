@@ -17,7 +17,6 @@ from reflex_envs.control.tasks.angular_velocity_task import AngularVelocityTask
 from reflex_envs.control.tasks.linear_velocity_task import LinearVelocityTask
 from reflex_envs.control.tasks.posture_task import PostureTask
 from reflex_envs.control.tasks.site_velocity_task import TaskTargets
-from reflex_envs.control.tasks.task import check_weight
 from reflex_envs.sim.robot import ArmHand, RobotInfo
 
 
@@ -113,9 +112,7 @@ class FingertipController:
         else:
             self._angular_targets.set(angular)
         for task, weight in zip(self.angular_tasks, angular_weights, strict=True):
-            value = check_weight(weight)
-            if value != task.weight:  # an equal weight changes nothing
-                task.weight = value
+            task.weight = weight
         return self.qp.solve(q)
 
     def reach_step(
