@@ -129,6 +129,8 @@ class _Buffers:
         self.x_lower_joints, self.x_upper_joints = self.x_lower[:nv], self.x_upper[:nv]
         self.box_work = (np.zeros(nv), np.zeros(nv))
         """Work arrays for each written box after the first."""
+        self.soft_rows_checked = False
+        """Whether the soft rows' upper bounds were checked (once, on the first assembly)."""
         self.rows = [
             (self.G[rows, :nv], self.row_lower[rows], self.row_upper[rows])
             for rows in _row_slices([size for size, _ in layout])
@@ -260,8 +262,6 @@ class ReflexQP:
                 raise ValueError(f"unknown piqp settings {unknown}; valid: {sorted(valid)}")
         self._piqp: piqp.DenseSolver | None = None
         self._buffers: _Buffers | None = None
-        self._checked: _Buffers | None = None
-        """The buffers whose soft rows were checked (on their first assembly)."""
         self._stacks: dict[tuple[int, ...], _Stack] = {}
         """Stacked residuals per row count of each task (a switched-off task has none)."""
         self._assemble()
@@ -272,7 +272,7 @@ class ReflexQP:
         sets the solver up again (piqp 0.7 keeps no warm start, so the copy solves exactly as
         the original)."""
         state = self.__dict__.copy()
-        state.update(_piqp=None, _buffers=None, _checked=None, _stacks={})
+        state.update(_piqp=None, _buffers=None, _stacks={})
         return state
 
     def build(self, q: np.ndarray) -> QPProblem:
@@ -346,9 +346,9 @@ class ReflexQP:
                 row.write_rows(kinematics, G, lower, upper)
             else:
                 G[...], lower[...], upper[...], _ = _checked_rows(row, G.shape)
-        if b is not self._checked:
+        if not b.soft_rows_checked:
             _check_soft_rows(b)
-            self._checked = b
+            b.soft_rows_checked = True
         _intersect_boxes(kinematics, boxes, b.x_lower_joints, b.x_upper_joints, b.box_work)
         return b
 
