@@ -190,6 +190,13 @@ def test_unknown_names_list_the_valid_ones(
         MujocoKinematics(model, ("joint1", "elbow"))
 
 
+def test_pairs_that_are_no_sequence_are_a_type_error(model: mujoco.MjModel) -> None:
+    """Fresh backends (no pairs queried yet) refuse ``None`` as pairs with a TypeError."""
+    for kinematics in (MujocoKinematics(model), PinocchioKinematics(model)):
+        with pytest.raises(TypeError, match="not iterable"):
+            kinematics.distances(None)
+
+
 def test_a_free_object_in_the_controller_model_is_rejected() -> None:
     spec = load_robot_spec()
     body = spec.worldbody.add_body(name="object", pos=[0.5, 0.0, 0.1])

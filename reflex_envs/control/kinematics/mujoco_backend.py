@@ -18,6 +18,9 @@ MAX_DISTANCE = 10.0
 _MIN_WITNESS_GAP = 1e-12
 """Below this witness-point gap [m] the direction is undefined (the geoms touch)."""
 
+_NO_PAIRS = object()
+"""Stands for "no pairs queried yet" (never a caller's argument, unlike None)."""
+
 _LINEAR, _ANGULAR = slice(0, 3), slice(3, 6)
 """The rows of a site Jacobian [linear; angular] that mj_jacSite fills separately."""
 
@@ -140,7 +143,7 @@ class MujocoKinematics:
         self._geom_ids = {model.geom(i).name: i for i in range(model.ngeom)}
         self._moves_body = self._joints_moving_each_body()
         self._pair_sets: dict[tuple[GeomPair, ...], _PairSet] = {}
-        self._last_pairs: tuple[object, _PairSet | None] = (None, None)
+        self._last_pairs: tuple[object, _PairSet | None] = (_NO_PAIRS, None)
         """The pairs tuple of the latest query and its resolved set."""
         self.update(model.qpos0[self._qpos_adr])
 
@@ -149,7 +152,7 @@ class MujocoKinematics:
         are views of their witness buffers, which a copy would separate; the copy resolves its
         pairs again on first use."""
         state = self.__dict__.copy()
-        state["_pair_sets"], state["_last_pairs"] = {}, (None, None)
+        state["_pair_sets"], state["_last_pairs"] = {}, (_NO_PAIRS, None)
         return state
 
     def _joints_moving_each_body(self) -> np.ndarray:
@@ -215,15 +218,20 @@ class MujocoKinematics:
             mujoco.mj_jacSite(self._model, self._data, None, out, site)
 
     def distances(self, pairs: Sequence[GeomPair]) -> PairDistances:
-        k = len(self._pair_set(pairs).geoms)
+        pair_set = self._pair_set(pairs)
+        k = len(pair_set.geoms)
         distance, jacobian = np.empty(k), np.empty((k, self.nv))
-        self.write_distances(pairs, distance, jacobian)
+        self._write(pair_set, distance, jacobian)
         return PairDistances(distance, jacobian)
 
     def write_distances(
         self, pairs: Sequence[GeomPair], distance: np.ndarray, jacobian: np.ndarray
     ) -> None:
-        pair_set = self._pair_set(pairs)
+        self._write(self._pair_set(pairs), distance, jacobian)
+
+    def _write(self, pair_set: _PairSet, distance: np.ndarray, jacobian: np.ndarray) -> None:
+        """The resolved pairs' signed distances [m] into ``distance`` (k,) and their gradients
+        [m/rad] into ``jacobian`` (k, nv)."""
         distance[:] = [*starmap(mujoco.mj_geomDistance, pair_set.queries)]
         gap, gap_norm, scale = pair_set.gap, pair_set.gap_norm, pair_set.scale
         np.subtract(pair_set.point2, pair_set.point1, out=gap)
