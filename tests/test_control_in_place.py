@@ -33,7 +33,7 @@ Q_PALM_DOWN = np.concatenate(([0.223, 0.508, 2.814, -1.727, 0.198, -0.931, 2.955
 """Palm pointing down at about (0.45, 0, 0.30), fingertips ~5 cm above the table."""
 
 
-class Evaluated(Task):
+class EvaluatedTask(Task):
     """A task known only through compute_residual (the general path)."""
 
     def __init__(self, inner: Task):
@@ -110,7 +110,7 @@ def qp_pair(hand: ArmHand, angular_weight: float, palm: bool) -> tuple[ReflexQP,
         return ReflexQP(kinematics, [wrap_task(t) for t in tasks()],
                         [wrap_limit(lim) for lim in limits])  # fmt: skip
 
-    return build(lambda t: t, lambda lim: lim), build(Evaluated, EvaluatedLimit)
+    return build(lambda t: t, lambda lim: lim), build(EvaluatedTask, EvaluatedLimit)
 
 
 def set_targets(qp: ReflexQP, rng: np.random.Generator) -> None:

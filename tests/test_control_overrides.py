@@ -35,6 +35,7 @@ from reflex_envs.control import (
 )
 from reflex_envs.sim.robot import JOINTS, RobotInfo
 from reflex_envs.sim.scene import build_controller_model
+from tests.test_control_in_place import built_bytes
 
 Q_PALM_DOWN = np.concatenate(([0.223, 0.508, 2.814, -1.727, 0.198, -0.931, 2.955], np.zeros(8)))
 """Palm pointing down at about (0.45, 0, 0.30), fingertips ~5 cm above the table."""
@@ -134,12 +135,6 @@ def fingertip_qp(kinematics: Kinematics, tasks: list, limits: Sequence | None = 
     return ReflexQP(kinematics, [*tasks, PostureTask(1e-6)], limits or default_limits(ROBOT))
 
 
-def problem_bytes(qp: ReflexQP, q: np.ndarray) -> list[bytes]:
-    p = qp.build(q)
-    arrays = (p.P, p.c, p.G, p.row_lower, p.row_upper, p.x_lower, p.x_upper)
-    return [np.ascontiguousarray(a).tobytes() for a in arrays]
-
-
 SHIPPED_TASKS = {
     LinearVelocityTask: lambda cls: cls("fingertip1", weight=0.7),
     AngularVelocityTask: lambda cls: cls("fingertip1", weight=0.3),
@@ -186,7 +181,7 @@ def test_an_overridden_task_residual_is_the_one_solved(
     reference = TransformedTask(_targeted(make(shipped)), transform)
     plain = _targeted(make(shipped))
     built = [
-        problem_bytes(fingertip_qp(MujocoKinematics(MODEL), [task]), Q_PALM_DOWN)
+        built_bytes(fingertip_qp(MujocoKinematics(MODEL), [task]), Q_PALM_DOWN)
         for task in (override, reference, plain)
     ]
     assert built[0] == built[1] != built[2]
@@ -201,7 +196,7 @@ def test_an_overridden_limit_constraint_is_the_one_solved(shipped: type) -> None
     override = make(type(f"Tightened{shipped.__name__}", (Tightened, shipped), {}))
     reference = TightenedLimit(make(shipped))
     built = [
-        problem_bytes(fingertip_qp(MujocoKinematics(MODEL), [], [*others, limit]), Q_PALM_DOWN)
+        built_bytes(fingertip_qp(MujocoKinematics(MODEL), [], [*others, limit]), Q_PALM_DOWN)
         for limit in (override, reference, make(shipped))
     ]
     assert built[0] == built[1] != built[2]
@@ -266,8 +261,13 @@ def test_a_site_task_of_two_rows_tracks_them() -> None:
 
 def test_a_backend_without_write_methods_solves_bit_for_bit_as_the_fast_path() -> None:
     def tasks() -> list:
-        tasks = [LinearVelocityTask("fingertip1"), LinearVelocityTask("fingertip2", 0.3)]
-        for task, target in zip(tasks, ([0.01, 0.0, -0.02], [0.0, 0.03, 0.01]), strict=True):
+        tasks = [
+            LinearVelocityTask("fingertip1"),
+            LinearVelocityTask("fingertip2", 0.3),
+            AngularVelocityTask("fingertip1", 0.2),
+        ]
+        targets = ([0.01, 0.0, -0.02], [0.0, 0.03, 0.01], [0.1, -0.2, 0.05])
+        for task, target in zip(tasks, targets, strict=True):
             task.set_target(target)
         return tasks
 
@@ -276,25 +276,26 @@ def test_a_backend_without_write_methods_solves_bit_for_bit_as_the_fast_path() -
     rng = np.random.default_rng(3)
     for _ in range(5):
         q = Q_PALM_DOWN + rng.normal(0.0, 0.2, len(JOINTS))
-        assert problem_bytes(old, q) == problem_bytes(fast, q)
+        assert built_bytes(old, q) == built_bytes(fast, q)
         a, b = old.solve(q), fast.solve(q)
         assert a.status == b.status and a.qdot.tobytes() == b.qdot.tobytes()
 
 
 @pytest.mark.parametrize("rows", [slice(0, 3), slice(3, 6)], ids=["linear", "angular"])
-@pytest.mark.parametrize("layout", ["fortran", "float32", "strided"])
+@pytest.mark.parametrize("layout", ["c_contiguous", "fortran", "float32", "strided"])
 def test_write_site_jacobian_fills_any_buffer(rows: slice, layout: str) -> None:
     kinematics = MujocoKinematics(MODEL)
     kinematics.update(Q_PALM_DOWN)
     nv = kinematics.nv
     out = {
+        "c_contiguous": np.zeros((3, nv)),  # mj_jacSite writes into it
         "fortran": np.zeros((3, nv), order="F"),
         "float32": np.zeros((3, nv), dtype=np.float32),
         "strided": np.zeros((3, 2 * nv))[:, ::2],
     }[layout]
     kinematics.write_site_jacobian("fingertip1", rows, out)
     expected = kinematics.site_jacobian("fingertip1")[rows].astype(out.dtype)
-    assert np.array_equal(out, expected)
+    assert np.ascontiguousarray(out).tobytes() == expected.tobytes()
 
 
 def test_track_rejects_a_weight_that_is_not_one_number() -> None:
@@ -353,7 +354,7 @@ def test_an_overridden_site_jacobian_is_the_one_solved() -> None:
     override = _targeted(HalvedJacobian("fingertip1"))
     shipped = _targeted(LinearVelocityTask("fingertip1"))
     built = [
-        problem_bytes(fingertip_qp(MujocoKinematics(MODEL), [task]), Q_PALM_DOWN)
+        built_bytes(fingertip_qp(MujocoKinematics(MODEL), [task]), Q_PALM_DOWN)
         for task in (override, TransformedTask(shipped, halved_jacobian), shipped)
     ]
     assert built[0] == built[1] != built[2]
