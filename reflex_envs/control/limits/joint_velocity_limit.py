@@ -28,7 +28,6 @@ class JointVelocityLimit(Limit):
             raise ValueError("joint velocity limits need v_min < 0 < v_max (holding still)")
         self.v_min = lower
         self.v_max = upper
-        self.writes_box = type(self).compute_constraint is JointVelocityLimit.compute_constraint
 
     @classmethod
     def from_robot(cls, robot: RobotInfo) -> JointVelocityLimit:
@@ -39,8 +38,3 @@ class JointVelocityLimit(Limit):
         if self.v_max.shape != (kinematics.nv,):
             raise ValueError(f"{self.v_max.size} velocity limits for {kinematics.nv} joints")
         return Constraint(None, self.v_min, self.v_max)
-
-    def write_box(self, kinematics: Kinematics, lower: np.ndarray, upper: np.ndarray) -> None:
-        if self.v_max.shape != (kinematics.nv,):
-            raise ValueError(f"{self.v_max.size} velocity limits for {kinematics.nv} joints")
-        lower[:], upper[:] = self.v_min, self.v_max
