@@ -24,6 +24,8 @@ if a later SB3 changes those, tests/test_env_vec_training.py fails.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -58,40 +60,58 @@ class FlatVecNormalize(VecNormalize):
     whose normalised keys are not all of its keys and one with a one-entry key take SB3's
     path."""
 
+    def _layout(self) -> tuple[list[str], list[tuple[int, ...]], list[int]] | None:
+        """(keys, their shapes, their entry counts) where the fused path can apply (a Dict with
+        per-key statistics, every key with more than one entry), else None. It depends only on the
+        spaces and the normalised keys: worked out once, again only after ``norm_obs_keys``
+        changes (what a call costs is a list comparison)."""
+        keys = list(self.norm_obs_keys or ())
+        if self.__dict__.get("_layout_keys") != keys:
+            layout = None
+            if isinstance(self.obs_rms, dict):
+                shapes = [tuple(self.obs_spaces[k].shape) for k in keys]
+                sizes = [math.prod(shape) for shape in shapes]
+                if 1 not in sizes:  # a one-entry key is reduced pairwise (see the module docstring)
+                    layout = keys, shapes, sizes
+            self._layout_keys, self._layout_cached = keys, layout
+        return self._layout_cached
+
     def _flat(self, obs: object) -> tuple[list[str], np.ndarray] | None:
         """(keys, entries (batch, every key's entries side by side)) when the fused path applies
         to ``obs`` (a batch of Dict observations or one, every key normalised with more than one
         entry, one dtype), else None."""
-        if not (isinstance(obs, dict) and isinstance(self.obs_rms, dict)):
+        layout = self._layout() if isinstance(obs, dict) else None
+        if layout is None:
             return None
-        keys = list(self.norm_obs_keys or ())
+        keys, shapes, _ = layout
         if keys != list(obs):
             return None
         arrays = [np.asarray(obs[k]) for k in keys]
-        shapes = [self.obs_spaces[k].shape for k in keys]
-        if any(int(np.prod(shape, dtype=int)) == 1 for shape in shapes):
-            return None  # reduced pairwise on its own (see the module docstring)
         lead = arrays[0].shape[: arrays[0].ndim - len(shapes[0])]
         if any(a.shape != (*lead, *shape) or a.dtype != arrays[0].dtype
                for a, shape in zip(arrays, shapes, strict=True)):  # fmt: skip
             return None
-        n = int(np.prod(lead, dtype=int))
+        n = math.prod(lead)
         return keys, np.concatenate([a.reshape(n, -1) for a in arrays], axis=1)
 
     def _stacked(self, keys: list[str], field: str) -> np.ndarray:
         """Every key's ``obs_rms`` ``field`` ("mean" or "var"), flattened side by side."""
         return np.concatenate([getattr(self.obs_rms[k], field).ravel() for k in keys])
 
-    def _update_fused(self, fused: tuple[list[str], np.ndarray] | None) -> bool:
+    def _update_fused(
+        self, fused: tuple[list[str], np.ndarray] | None
+    ) -> tuple[np.ndarray, np.ndarray] | None:
         """``obs_rms[k].update(obs[k])`` for every key, computed once on the flattened batch
-        ``fused`` (:meth:`_flat` of the observation); False (nothing done) where the fused path
-        does not apply or the keys' sample counts differ (statistics set one by one)."""
+        ``fused`` (:meth:`_flat` of the observation): the updated means and variances flattened
+        side by side (what :meth:`_stacked` would give; the keys' statistics are views of them),
+        or None (nothing done) where the fused path does not apply or the keys' sample counts
+        differ (statistics set one by one)."""
         if fused is None:
-            return False
+            return None
         keys, flat = fused
         counts = {self.obs_rms[k].count for k in keys}
         if len(counts) != 1:
-            return False
+            return None
         rms = RunningMeanStd()
         (rms.count,) = counts
         rms.mean, rms.var = self._stacked(keys, "mean"), self._stacked(keys, "var")
@@ -104,19 +124,23 @@ class FlatVecNormalize(VecNormalize):
             stats.var = rms.var[start:stop].reshape(stats.var.shape)
             stats.count = rms.count
             start = stop
-        return True
+        return rms.mean, rms.var
 
     def normalize_obs(self, obs: np.ndarray | dict[str, np.ndarray]) -> np.ndarray | dict:
         return self._normalized(obs, self._flat(obs) if self.norm_obs else None)
 
     def _normalized(
-        self, obs: np.ndarray | dict[str, np.ndarray], fused: tuple[list[str], np.ndarray] | None
+        self,
+        obs: np.ndarray | dict[str, np.ndarray],
+        fused: tuple[list[str], np.ndarray] | None,
+        stats: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray | dict:
-        """:meth:`normalize_obs` of ``obs``, whose :meth:`_flat` is ``fused``."""
+        """:meth:`normalize_obs` of ``obs``, whose :meth:`_flat` is ``fused``; ``stats``: the
+        keys' means and variances flattened side by side where already at hand (else stacked)."""
         if fused is None:
             return super().normalize_obs(obs)
         keys, flat = fused
-        mean, var = self._stacked(keys, "mean"), self._stacked(keys, "var")
+        mean, var = stats or (self._stacked(keys, "mean"), self._stacked(keys, "var"))
         scaled = np.clip((flat - mean) / np.sqrt(var + self.epsilon), -self.clip_obs, self.clip_obs)
         scaled = scaled.astype(np.float32)
         out, start = {}, 0
@@ -131,13 +155,14 @@ class FlatVecNormalize(VecNormalize):
         obs, rewards, dones, infos = self.venv.step_wait()
         self.old_obs, self.old_reward = obs, rewards
         fused = self._flat(obs) if self.norm_obs else None  # flattened once for both uses
-        if self.training and self.norm_obs and not self._update_fused(fused):
+        stats = self._update_fused(fused) if self.training and self.norm_obs else None
+        if self.training and self.norm_obs and stats is None:
             if isinstance(obs, dict) and isinstance(self.obs_rms, dict):
                 for k in self.obs_rms:
                     self.obs_rms[k].update(obs[k])
             else:
                 self.obs_rms.update(obs)
-        obs = self._normalized(obs, fused)
+        obs = self._normalized(obs, fused, stats)
         if self.training:
             self._update_reward(rewards)
         rewards = self.normalize_reward(rewards)
