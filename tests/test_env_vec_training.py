@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import gymnasium as gym
@@ -12,6 +13,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import reflex_envs  # noqa: F401  (registers the environments)
 import reflex_envs.training.run as run_module
+from reflex_envs.learned import LearnedPolicy
 from reflex_envs.training import cli
 from reflex_envs.training.vec_env import FlatVecNormalize, ShallowDummyVecEnv
 
@@ -111,17 +113,45 @@ def test_flat_vec_normalize_takes_sb3s_path_with_a_one_entry_key() -> None:
             assert _same(rms.mean, ours.obs_rms[key].mean) and _same(rms.var, ours.obs_rms[key].var)
 
 
+def _smoke_args(*more: str) -> argparse.Namespace:
+    """The --smoke recipe run on Grasp-v0, training only (no evaluations, checkpoints, finals)."""
+    argv = ["--smoke", "--no-progress", "--env", "ReflexEnvs/Grasp-v0", "--fingertip-velocity",
+            "--auto-lift", "25", "--fast-forward-lift", "--final-episodes", "0", *more]  # fmt: skip
+    args = cli.parse_args(argv)
+    args.eval_freq = args.checkpoint_freq = 10 * args.timesteps
+    return args
+
+
+def _same_model(a: LearnedPolicy, b: LearnedPolicy) -> bool:
+    x, y = a.model.policy.state_dict(), b.model.policy.state_dict()
+    same_weights = x.keys() == y.keys() and all(torch.equal(x[k], y[k]) for k in x)
+    return same_weights and a.normalizer.to_json() == b.normalizer.to_json()
+
+
 def test_training_with_the_lean_stack_gives_the_same_model(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    argv = ["--smoke", "--no-progress", "--env", "ReflexEnvs/Grasp-v0", "--fingertip-velocity",
-            "--auto-lift", "25", "--fast-forward-lift", "--final-episodes", "0"]  # fmt: skip
-    args = cli.parse_args(argv)
-    args.eval_freq = args.checkpoint_freq = 10 * args.timesteps  # training only
+    args = _smoke_args()
     ours, _ = run_module.train(args, tmp_path / "ours", "test")
     monkeypatch.setattr(run_module, "ShallowDummyVecEnv", DummyVecEnv)
     monkeypatch.setattr(run_module, "FlatVecNormalize", VecNormalize)
     stock, _ = run_module.train(args, tmp_path / "stock", "test")
-    a, b = ours.model.policy.state_dict(), stock.model.policy.state_dict()
-    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
-    assert ours.normalizer.to_json() == stock.normalizer.to_json()
+    assert _same_model(ours, stock)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_distribution_argument_checks_change_no_trained_value(tmp_path: Path, algo: str) -> None:
+    """configure_torch turns torch.distributions' argument checks off: the same model bit for
+    bit as with them on."""
+    args = _smoke_args("--algo", algo)
+    args.timesteps = 128  # PPO: one rollout, 10 epochs on it; SAC: 32 updates after 64 steps
+    default = torch.distributions.Distribution._validate_args
+    models = {}
+    try:
+        for checks in (True, False):
+            torch.distributions.Distribution.set_default_validate_args(checks)
+            models[checks], _ = run_module.train(args, tmp_path / str(checks), "test")
+    finally:
+        torch.distributions.Distribution.set_default_validate_args(default)
+    assert models[False].model._n_updates > 0  # trained, not just initialised
+    assert _same_model(models[True], models[False])

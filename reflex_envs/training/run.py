@@ -46,8 +46,11 @@ class StopAfter(BaseCallback):
 def configure_torch() -> None:
     """torch as training here wants it: one thread (small networks on CPU; more threads only
     contend with the envs) and no argument checks in ``torch.distributions`` (they check each
-    action distribution SB3 builds per step and change no value: the same training bit for
-    bit)."""
+    action distribution SB3 builds per step and change no value: the same training bit for bit,
+    tests/test_env_vec_training.py). A NaN policy output then surfaces where the action is
+    checked (a ValueError from the env, or from the action wrapper in front of it) instead of
+    in the distribution. The setting is
+    global: it stays for the rest of the process."""
     torch.set_num_threads(1)
     torch.distributions.Distribution.set_default_validate_args(False)
 
