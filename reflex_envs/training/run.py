@@ -49,8 +49,7 @@ def configure_torch() -> None:
     action distribution SB3 builds per step and change no value: the same training bit for bit,
     tests/test_env_vec_training.py). A NaN policy output then surfaces where the action is
     checked (a ValueError from the env, or from the action wrapper in front of it) instead of
-    in the distribution. The setting is
-    global: it stays for the rest of the process."""
+    in the distribution. The settings are global: they stay for the rest of the process."""
     torch.set_num_threads(1)
     torch.distributions.Distribution.set_default_validate_args(False)
 
