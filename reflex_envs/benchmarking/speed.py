@@ -119,8 +119,13 @@ def env_step_us(env: gym.Env, steps: int, seed: int) -> float:
 class FloorTimer:
     """The physics floor of a control step, timed on a copy of the env's current state.
 
-    ``substeps`` ``mj_step`` calls and one ``mj_forward``: what any env stepping this scene at
-    this control period must compute. Each ``mj_step`` is also kept on its own.
+    What it times: ``substeps`` full ``mj_step`` calls and one ``mj_forward``, every substep
+    from its position stage on. The env's own step computes slightly less: its state was left
+    forwarded by its previous step, so its first substep starts at ``mj_step2``, skipping the
+    position and velocity stages (and ``mj_checkPos``, ``mj_checkVel``) that the first
+    ``mj_step`` here recomputes from the same state (``forwarded`` of
+    :func:`reflex_envs.sim.physics.step_joint_velocity`). The floor stays this fixed
+    denominator of the speed figures. Each ``mj_step`` is also kept on its own.
     """
 
     substeps: int

@@ -1,8 +1,9 @@
 """Speed of the environments and controllers, each figure beside its denominator, from one run.
 
 Every timed figure is divided by the figure it is read against, measured in the same run: the
-physics floor of the same control steps (5 mj_step + mj_forward on a copy of the env's state
-just before each step), one mj_step of the same scene, mink on the same QP, Pusher-v5, one env.
+physics floor of the same control steps (5 full mj_step + mj_forward on a copy of the env's
+state just before each step; the env's own first substep starts at mj_step2 on its forwarded
+state), one mj_step of the same scene, mink on the same QP, Pusher-v5, one env.
 Timings on a shared machine are noisy: read the ratios, not the absolute figures across runs.
 
     reflex-bench-speed
