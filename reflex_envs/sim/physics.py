@@ -53,12 +53,18 @@ def step_joint_velocity(
     (nothing changed since, as after this function or :func:`hold_configuration`). The first
     substep then starts at ``mj_step2``, skipping the position and velocity stages (collision,
     kinematics, inertia) that ``mj_step`` would recompute from the same state: the same
-    operations on the same values, so the same result bit for bit, in less time. Not with
-    RK4 (``mj_step2`` integrates with Euler) or a control callback (``mj_step1`` calls it). That
-    substep also skips ``mj_checkPos`` and ``mj_checkVel`` (the previous step checked the same
-    state). So after any change to ``model`` or to ``data`` (state, mocap, ``eq_active``, other
-    inputs) since that ``mj_forward``, call ``mujoco.mj_forward`` before passing
-    ``forwarded=True``, or pass False.
+    operations on the same values, so the same result bit for bit, in less time. ``mj_step2``
+    integrates as ``mj_step`` does with Euler, implicit and implicitfast (the scene's
+    integrator), not with RK4 (it falls back to Euler), and a control callback would not run
+    (``mj_step1`` and ``mj_forward`` call it): with either, every substep is a full ``mj_step``.
+    The first substep also skips ``mj_checkPos`` and ``mj_checkVel``, and no MuJoCo call has
+    checked this state (each ``mj_step`` checks the state it starts from, not the one it ends
+    at). What covers it after this function is the check at its end (finite ``qpos``, finite
+    ``qvel`` of at most ``_MAX_SPEED``, else :class:`PhysicsDiverged`): stricter than
+    ``mj_checkVel`` (NaN or above 1e10), as strict as ``mj_checkPos`` but that a finite
+    ``|qpos|`` above 1e10 passes. So after any change to ``model`` or to ``data`` (state,
+    mocap, ``eq_active``, other inputs) since that ``mj_forward``, call ``mujoco.mj_forward``
+    before passing ``forwarded=True``, or pass False.
     """
     data.ctrl[robot.actuator_ids] = qdot
     bad_qacc = data.warning[_BADQACC]
