@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from collections import defaultdict
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -29,10 +28,9 @@ import numpy as np
 import reflex_envs  # noqa: F401  (registers the ids)
 import reflex_envs.envs.grasp as grasp_module
 from reflex_envs.benchmarking.policy_specs import resolve_policy
+from reflex_envs.benchmarking.speed import CLOCK, median_us
 from reflex_envs.envs.grasp_interface import LIFT_INDEX
 from reflex_envs.envs.lift_outcome import LiftRun
-
-CLOCK = time.perf_counter_ns
 
 
 class StageTimer:
@@ -59,7 +57,7 @@ class StageTimer:
         self.pending.clear()
 
     def medians_us(self) -> dict[str, float]:
-        return {name: float(np.median(ns)) / 1e3 for name, ns in self.samples.items()}
+        return {name: median_us(ns) for name, ns in self.samples.items()}
 
 
 def instrument_policy(policy: Any, timer: StageTimer) -> None:
