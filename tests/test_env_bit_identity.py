@@ -41,7 +41,7 @@ from reflex_envs.sensors import (
     scale_noise,
 )
 from reflex_envs.sim.robot import THREE_FINGER, TWO_FINGER, address_index
-from tests.test_reflex_bit_identity import ref_grasp_angles
+from tests.test_reflex_bit_identity import ref_grasp_angles, same
 
 
 # ------------------------------------------------------------ the numpy reference arithmetic
@@ -245,8 +245,7 @@ def ref_fingertip_twists(test: LiftTest, fingertip_pos: np.ndarray, normal_force
     phase, k = test.phase(), test.phase_step()
     m = len(fingertip_pos)
     inward = ref_across(fingertip_pos, test.opposition)
-    # np.linalg.norm(inward, axis=1, keepdims=True): its operations, without its dispatch
-    inward /= np.sqrt(np.add.reduce(inward * inward, axis=1, keepdims=True))
+    inward /= np.linalg.norm(inward, axis=1, keepdims=True)
     error = test._grip_target - np.asarray(normal_force, dtype=float)
     speed = np.minimum(np.maximum(c.lift_grip_gain * error, -c.squeeze_speed), c.squeeze_speed)
     linear = speed[:, None] * inward
@@ -262,11 +261,6 @@ def ref_fingertip_twists(test: LiftTest, fingertip_pos: np.ndarray, normal_force
 
 
 # ------------------------------------------------------------------------------- helpers
-def same(a: np.ndarray | float, b: np.ndarray | float) -> bool:
-    """Equal bit for bit (float64), signed zeros included."""
-    return np.asarray(a, dtype=float).tobytes() == np.asarray(b, dtype=float).tobytes()
-
-
 def same_reading(a: TactileReading, b: TactileReading) -> bool:
     return same(a.prob, b.prob) and same(a.point, b.point) and same(a.force, b.force)
 
