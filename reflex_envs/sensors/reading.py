@@ -52,12 +52,9 @@ class TactileReading:
 
     @property
     def has_contact(self) -> np.ndarray:
-        """Whether each fingertip reports a contact location, bool (m,)."""
-        return np.array(self.contact_rows())
-
-    def contact_rows(self) -> list[bool]:
-        """:attr:`has_contact` as plain bools (:func:`has_contact_rows` of ``point``)."""
-        return has_contact_rows(self.point.tolist())
+        """Whether each fingertip reports a contact location, bool (m,) (:func:`has_contact_rows`
+        of ``point``)."""
+        return np.array(has_contact_rows(self.point.tolist()))
 
     @property
     def normal_force(self) -> np.ndarray:
