@@ -333,9 +333,8 @@ class GraspEnv(gym.Env[dict[str, np.ndarray], np.ndarray], EzPickle):
                   for p, f in zip(reading.prob.tolist(), reading.normal_forces(), strict=True)]
         linear, angular, weights, wrench = self._lift.command(tips, sensed)
         self.data.xfrc_applied[self._object_body] = wrench
-        result = self.controller.track(
-            self.data.qpos[self.robot.qpos_adr], linear, angular, weights
-        )
+        q = self.data.qpos[self.robot.qpos_index]  # a view: track copies it into its own model
+        result = self.controller.track(q, linear, angular, weights)
         self._qp_status = result.status
         return result.qdot
 
